@@ -1,0 +1,111 @@
+"""The discretisation grid of maps and tasks: 5 cm in x, y, z and π/8 in rotation.
+
+A cell is six integers `(ix, iy, iz, iroll, ipitch, iyaw)`; its centre is the pose
+with position `(ix·step, iy·step, z_origin + iz·step)` and rotation
+`Rz(iyaw·rot_step) · Ry(ipitch·rot_step) · Rx(iroll·rot_step)` (ROS roll-pitch-yaw).
+Roll and yaw wrap (16 bins of π/8 for a full turn); pitch lies in [-π/2, π/2].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from itcm.errors import GridMismatch, InvalidSetting
+
+_BITS = 10
+_OFFSET = 1 << (_BITS - 1)
+_MASK = (1 << _BITS) - 1
+
+
+def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw (N, 3) [rad] of rotation matrices R (N, 3, 3), R = Rz·Ry·Rx."""
+    R = np.asarray(R, float).reshape(-1, 3, 3)
+    return Rotation.from_matrix(R).as_euler("ZYX")[:, ::-1]
+
+
+def matrix_from_rpy(rpy: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) from roll, pitch, yaw (N, 3) [rad]: Rz·Ry·Rx."""
+    rpy = np.asarray(rpy, float).reshape(-1, 3)
+    return Rotation.from_euler("ZYX", rpy[:, ::-1]).as_matrix()
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Grid of poses.
+
+    Attributes:
+        step: cell size in x, y, z [m].
+        rot_step: cell size in roll, pitch, yaw [rad]; must divide 2π.
+        z_origin: z [m] of the centre of layer iz = 0 (a map puts its reference
+            height there, so the height band of ± step/2 is exactly one layer).
+    """
+
+    step: float = 0.05
+    rot_step: float = math.pi / 8
+    z_origin: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (self.step > 0 and math.isfinite(self.step)):
+            raise InvalidSetting(f"grid step must be > 0 m, got {self.step}")
+        turns = 2 * math.pi / self.rot_step if self.rot_step > 0 else 0.0
+        if not (self.rot_step > 0 and abs(turns - round(turns)) < 1e-9):
+            raise InvalidSetting(f"grid rot_step must divide 2π, got {self.rot_step}")
+
+    @property
+    def rot_bins(self) -> int:
+        """Number of roll (or yaw) bins in a full turn (16 for π/8)."""
+        return round(2 * math.pi / self.rot_step)
+
+    def check_same(self, other: Grid, what: str = "grid") -> None:
+        """Raise `GridMismatch` unless `other` is this grid."""
+        if (self.step, self.rot_step, self.z_origin) != (
+            other.step,
+            other.rot_step,
+            other.z_origin,
+        ):
+            raise GridMismatch(f"{what}: grid {other} differs from {self}")
+
+    def cells(self, T: np.ndarray) -> np.ndarray:
+        """Cell indices (N, 6) int64 of the cells holding poses T (N, 4, 4)."""
+        T = np.asarray(T, float).reshape(-1, 4, 4)
+        p = T[:, :3, 3].copy()
+        p[:, 2] -= self.z_origin
+        ijk = np.rint(p / self.step).astype(np.int64)
+        rpy = np.rint(rpy_from_matrix(T[:, :3, :3]) / self.rot_step).astype(np.int64)
+        rpy[:, 0] %= self.rot_bins
+        rpy[:, 2] %= self.rot_bins
+        return np.concatenate([ijk, rpy], axis=1)
+
+    def centres(self, cells: np.ndarray) -> np.ndarray:
+        """Centre poses (N, 4, 4) of cells (N, 6)."""
+        cells = np.asarray(cells).reshape(-1, 6)
+        T = np.tile(np.eye(4), (cells.shape[0], 1, 1))
+        T[:, :3, 3] = cells[:, :3] * self.step
+        T[:, 2, 3] += self.z_origin
+        T[:, :3, :3] = matrix_from_rpy(cells[:, 3:] * self.rot_step)
+        return T
+
+    @staticmethod
+    def keys(cells: np.ndarray) -> np.ndarray:
+        """One int64 per cell (N,), equal iff the cells are equal; for set operations."""
+        cells = np.asarray(cells, np.int64).reshape(-1, 6)
+        if np.any(np.abs(cells) >= _OFFSET):
+            raise InvalidSetting(f"cell index beyond ±{_OFFSET - 1}: the map spans too many cells")
+        k = np.zeros(cells.shape[0], np.int64)
+        for c in range(6):
+            k = (k << _BITS) | (cells[:, c] + _OFFSET)
+        return k
+
+    @staticmethod
+    def unkeys(keys: np.ndarray) -> np.ndarray:
+        """Inverse of `keys`: cells (N, 6) int64."""
+        keys = np.asarray(keys, np.int64)
+        cells = np.empty((keys.shape[0], 6), np.int64)
+        for c in range(5, -1, -1):
+            cells[:, c] = (keys & _MASK) - _OFFSET
+            keys = keys >> _BITS
+        return cells

@@ -1,0 +1,90 @@
+"""Subcommands of `itcm` that need the simulator (registered via entry points)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import imageio.v3 as iio
+import mujoco
+import numpy as np
+
+from itcm.atomic import atomic_path
+from itcm.settings import from_dict, load_toml
+from sim.physics import Physics
+from sim.scene import SceneSettings
+
+
+def scene_settings(scenario: str | None) -> SceneSettings:
+    """`[scene]` table of a scenario TOML file, or the defaults."""
+    if scenario is None:
+        return SceneSettings()
+    return from_dict(SceneSettings, load_toml(scenario).get("scene", {}), f"{scenario}: [scene]")
+
+
+def overview_camera(physics: Physics) -> mujoco.MjvCamera:
+    """A free camera behind and left of the robot that sees robot, table and cup."""
+    cam = mujoco.MjvCamera()
+    base = physics.base_pose()[:3, 3]
+    cup = physics.cup_pose()[:3, 3]
+    cam.lookat[:] = (base + cup) / 2 + np.array([0.0, 0.0, 0.5])
+    cam.distance = 1.2 * float(np.linalg.norm(cup[:2] - base[:2])) + 1.6
+    cam.azimuth, cam.elevation = 140.0, -25.0
+    return cam
+
+
+def write_png(path: Path, image: np.ndarray) -> None:
+    with atomic_path(path, ".png") as tmp:
+        iio.imwrite(tmp, image, extension=".png")
+
+
+def render_scene(settings: SceneSettings, out: Path) -> dict[str, str]:
+    """Write `head_camera.png`, `overview.png` and the compiled `scene.xml` to `out`."""
+    physics = Physics(settings)
+    try:
+        files = {"head_camera": out / "head_camera.png", "overview": out / "overview.png"}
+        write_png(files["head_camera"], physics.render())
+        write_png(files["overview"], physics.render(overview_camera(physics), 960, 720))
+        files["mjcf"] = out / "scene.xml"
+        with atomic_path(files["mjcf"], ".xml") as tmp:
+            tmp.write_text(physics.spec.to_xml())
+    finally:
+        physics.close()
+    return {k: str(v) for k, v in files.items()}
+
+
+def _scene(args: argparse.Namespace) -> int:
+    files = render_scene(scene_settings(args.scenario), Path(args.out))
+    print(json.dumps(files, indent=2))
+    return 0
+
+
+def add_scene_command(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "scene",
+        help="render the scene: head-camera PNG, overview PNG, compiled MJCF",
+        description="Build the MuJoCo scene (TIAGo, gripper, table, cup, lamp) from a "
+        "scenario's [scene] settings and render it offscreen (set MUJOCO_GL=egl).",
+    )
+    p.add_argument("scenario", nargs="?", help="scenario TOML file (default: built-in)")
+    p.add_argument("--out", default="out/scene", help="output folder (default: out/scene)")
+    p.set_defaults(func=_scene)
+
+
+def _demo(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    files = render_scene(scene_settings(args.scenario), out / "scene")
+    print(json.dumps(files, indent=2))
+    return 0
+
+
+def add_demo_command(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "demo",
+        help="the main job on small defaults (what `make demo` runs)",
+        description="Run the pipeline on small defaults and write what a person can look at.",
+    )
+    p.add_argument("scenario", nargs="?", help="scenario TOML file (default: built-in)")
+    p.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
+    p.set_defaults(func=_demo)

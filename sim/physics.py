@@ -1,0 +1,238 @@
+"""One owner of MjModel/MjData: names resolved once, named quantities out.
+
+Every array handed out is a copy, so callers never hold live simulator buffers.
+Kinematic quantities are as of the last `step()` or `forward()`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from itcm.errors import UnknownName
+from itcm.robot import ARM_JOINTS, CAMERA_FRAME, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME
+from sim.scene import (
+    BASE_JOINTS,
+    GRIPPER_ACTUATOR,
+    GRIPPER_JOINTS,
+    HEAD_CAMERA,
+    SceneSettings,
+    build_spec,
+    check_base_pose,
+)
+
+ROBOT_JOINTS: tuple[str, ...] = (
+    *BASE_JOINTS,
+    "wheel_left_joint",
+    "wheel_right_joint",
+    LIFT_JOINT,
+    *ARM_JOINTS,
+    *HEAD_JOINTS,
+    *GRIPPER_JOINTS,
+)
+"""Joints reported in `/joint_states`, in this order."""
+
+
+def _pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = xmat.reshape(3, 3)
+    T[:3, 3] = xpos
+    return T
+
+
+class Physics:
+    """The compiled scene with named accessors.
+
+    Args:
+        settings: scene numbers; defaults to `SceneSettings()`.
+    """
+
+    def __init__(self, settings: SceneSettings | None = None) -> None:
+        self.settings = settings or SceneSettings()
+        self.spec = build_spec(self.settings)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._joint_names = [m.joint(i).name for i in range(m.njnt)]
+        self._actuator_names = [m.actuator(i).name for i in range(m.nu)]
+        self._body_names = [m.body(i).name for i in range(m.nbody)]
+        self._site_names = [m.site(i).name for i in range(m.nsite)]
+        self._qadr = {n: int(m.joint(n).qposadr[0]) for n in self._joint_names}
+        self._vadr = {n: int(m.joint(n).dofadr[0]) for n in self._joint_names}
+        self._act = {n: i for i, n in enumerate(self._actuator_names)}
+        self._robot_q = np.array([self._qadr[n] for n in ROBOT_JOINTS])
+        self._robot_v = np.array([self._vadr[n] for n in ROBOT_JOINTS])
+        self._arm_q = np.array([self._qadr[n] for n in ARM_JOINTS])
+        self._arm_act = np.array([self.actuator_id(n.removesuffix("_joint")) for n in ARM_JOINTS])
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self.reset()
+
+    # -- names -------------------------------------------------------------
+    def joint_names(self) -> list[str]:
+        return list(self._joint_names)
+
+    def qpos_address(self, joint: str) -> int:
+        """qpos index of `joint`; raises `UnknownName` listing the valid joints."""
+        try:
+            return self._qadr[joint]
+        except KeyError:
+            raise UnknownName(
+                f"unknown joint {joint!r}; valid joints: {self._joint_names}"
+            ) from None
+
+    def actuator_id(self, name: str) -> int:
+        try:
+            return self._act[name]
+        except KeyError:
+            raise UnknownName(
+                f"unknown actuator {name!r}; valid actuators: {self._actuator_names}"
+            ) from None
+
+    def body_id(self, name: str) -> int:
+        if name not in self._body_names:
+            raise UnknownName(f"unknown body {name!r}; valid bodies: {self._body_names}")
+        return self._body_names.index(name)
+
+    # -- state -------------------------------------------------------------
+    def reset(self) -> None:
+        """Home state: base at `settings.base_pose`, lift and arm at home, head level,
+        gripper open, cup on the pick marker, actuators commanding that state."""
+        s = self.settings
+        mujoco.mj_resetData(self.model, self.data)
+        self.set_base_pose(s.base_pose)
+        self.set_joints({LIFT_JOINT: s.lift, **dict(zip(ARM_JOINTS, s.arm_home, strict=True))})
+        self.set_gripper(0.05)
+        mujoco.mj_forward(self.model, self.data)
+        if s.head is None:
+            self.look_at(np.array([*s.pick_xy, s.table.height]))
+        else:
+            self.set_joints(dict(zip(HEAD_JOINTS, s.head, strict=True)))
+            mujoco.mj_forward(self.model, self.data)
+
+    def look_at(self, p_world: np.ndarray, iterations: int = 4) -> tuple[float, float]:
+        """Point the head camera's optical axis at `p_world` [m]; returns (pan, tilt).
+
+        Pan and tilt are corrected from the camera's own pose a few times, since the
+        camera sits off both head axes. `head_2_joint` > 0 tilts up (its axis is
+        -y of `head_1_link`).
+        """
+        pan, tilt = (float(self.data.qpos[self._qadr[n]]) for n in HEAD_JOINTS)
+        for _ in range(iterations):
+            T = self.camera_pose()
+            d = np.linalg.solve(T, np.append(p_world, 1.0))[:3]  # target in optical frame
+            pan -= math.atan2(d[0], d[2])
+            tilt -= math.atan2(d[1], math.hypot(d[0], d[2]))
+            self.set_joints({HEAD_JOINTS[0]: pan, HEAD_JOINTS[1]: tilt})
+            mujoco.mj_forward(self.model, self.data)
+        return pan, tilt
+
+    def set_base_pose(self, pose: tuple[float, float, float]) -> None:
+        """Put `base_footprint` at (x [m], y [m], yaw [rad]) in the world; servos hold it."""
+        check_base_pose(pose, self.settings.base_range)
+        self.set_joints(dict(zip(BASE_JOINTS, pose, strict=True)))
+
+    def set_joints(self, values: dict[str, float]) -> None:
+        """Teleport joints to `values` and make their position servos command them."""
+        for name, value in values.items():
+            value = float(value)
+            if not math.isfinite(value):
+                raise ValueError(f"joint {name!r}: value {value} is not finite")
+            adr = self.qpos_address(name)
+            self.data.qpos[adr] = value
+            self.data.qvel[self._vadr[name]] = 0.0
+            act = self._act.get(name.removesuffix("_joint"))
+            if act is not None:
+                self.data.ctrl[act] = value
+
+    def set_gripper(self, opening: float, teleport: bool = True) -> None:
+        """Command each finger's opening [m] (0 closes); `teleport` also moves them."""
+        self.data.ctrl[self.actuator_id(GRIPPER_ACTUATOR)] = opening
+        if teleport:
+            for name in GRIPPER_JOINTS:
+                self.data.qpos[self._qadr[name]] = opening
+
+    def command(self, values: dict[str, float]) -> None:
+        """Set position-servo targets by joint name (lift, arm, head, base)."""
+        for name, value in values.items():
+            self.data.ctrl[self.actuator_id(name.removesuffix("_joint"))] = value
+
+    def command_arm(self, q_arm: np.ndarray) -> None:
+        """Servo targets (7,) [rad] of `arm_1_joint` … `arm_7_joint`."""
+        self.data.ctrl[self._arm_act] = q_arm
+
+    def step(self, n: int = 1) -> None:
+        mujoco.mj_step(self.model, self.data, nstep=n)
+
+    def forward(self) -> None:
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    # -- named quantities (copies) -----------------------------------------
+    def joint_positions(self, names: tuple[str, ...] = ROBOT_JOINTS) -> np.ndarray:
+        if names is ROBOT_JOINTS:
+            return self.data.qpos[self._robot_q].copy()
+        return np.array([self.data.qpos[self.qpos_address(n)] for n in names])
+
+    def joint_velocities(self) -> np.ndarray:
+        """Velocities of `ROBOT_JOINTS` [rad/s or m/s]."""
+        return self.data.qvel[self._robot_v].copy()
+
+    def arm_positions(self) -> np.ndarray:
+        return self.data.qpos[self._arm_q].copy()
+
+    def body_pose(self, name: str) -> np.ndarray:
+        """`T_world_body` (4, 4) [m]."""
+        b = self.body_id(name)
+        return _pose(self.data.xpos[b], self.data.xmat[b])
+
+    def site_pose(self, name: str) -> np.ndarray:
+        if name not in self._site_names:
+            raise UnknownName(f"unknown site {name!r}; valid sites: {self._site_names}")
+        i = self._site_names.index(name)
+        return _pose(self.data.site_xpos[i], self.data.site_xmat[i])
+
+    def tcp_pose(self) -> np.ndarray:
+        """`T_world_tcp` (4, 4) of `gripper_grasp_link`."""
+        return self.site_pose(TCP_FRAME)
+
+    def base_pose(self) -> np.ndarray:
+        """`T_world_base` (4, 4) of `base_footprint`."""
+        return self.body_pose("base_footprint")
+
+    def in_base(self, T_world_x: np.ndarray) -> np.ndarray:
+        """Express a world pose in `base_footprint`: `T_base_x`."""
+        return np.linalg.solve(self.base_pose(), T_world_x)
+
+    def cup_pose(self) -> np.ndarray:
+        return self.body_pose("cup_link")
+
+    def camera_pose(self) -> np.ndarray:
+        """`T_world_optical` (4, 4) of `xtion_rgb_optical_frame` (z forward, y down)."""
+        return self.body_pose(CAMERA_FRAME)
+
+    # -- rendering -----------------------------------------------------------
+    def render(
+        self,
+        camera: str | mujoco.MjvCamera = HEAD_CAMERA,
+        width: int | None = None,
+        height: int | None = None,
+    ) -> np.ndarray:
+        """RGB image (height, width, 3) uint8 from a named or free camera (offscreen)."""
+        cam = self.settings.camera
+        size = (height or cam.height, width or cam.width)
+        renderer = self._renderers.get(size)
+        if renderer is None:
+            renderer = mujoco.Renderer(self.model, *size)
+            self._renderers[size] = renderer
+        renderer.update_scene(self.data, camera)
+        return renderer.render().copy()
+
+    def close(self) -> None:
+        for r in self._renderers.values():
+            r.close()
+        self._renderers.clear()
