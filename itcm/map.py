@@ -28,6 +28,10 @@ class MapMeta:
         n_samples: samples read; `n_kept`: samples left after the height filter.
         kind: "itcm" (recorded), or a baseline's name ("icm", "ihcm", ...).
         settings: the build settings, as a plain dict (for the file's metadata).
+        centre_error: mean |offset| [m] in x, y, z of the kept samples' base
+            positions from their cell centres (the thesis saw about 1 cm).
+        centre_angle: mean geodesic angle [rad] between the kept samples' base
+            rotations and their cell centres'.
     """
 
     reference_height: float = 0.41
@@ -38,6 +42,8 @@ class MapMeta:
     n_kept: int = 0
     kind: str = "itcm"
     settings: dict[str, Any] = field(default_factory=dict)
+    centre_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    centre_angle: float = 0.0
 
 
 def _readonly(a: np.ndarray, dtype: Any) -> np.ndarray:
