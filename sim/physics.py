@@ -97,11 +97,11 @@ class Physics:
 
     # -- state -------------------------------------------------------------
     def reset(self) -> None:
-        """Home state: base at `settings.base_pose`, lift and arm at home, head level,
+        """Home state: base at `settings.initial_base_pose`, lift and arm at home, head level,
         gripper open, cup on the pick marker, actuators commanding that state."""
         s = self.settings
         mujoco.mj_resetData(self.model, self.data)
-        self.set_base_pose(s.base_pose)
+        self.set_base_pose(s.initial_base_pose)
         self.set_joints({LIFT_JOINT: s.lift, **dict(zip(ARM_JOINTS, s.arm_home, strict=True))})
         self.set_gripper(0.05)
         mujoco.mj_forward(self.model, self.data)

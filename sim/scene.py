@@ -69,9 +69,9 @@ class CameraSettings:
 class SceneSettings:
     """Numbers of the scene. Positions in the world (task) frame [m], angles [rad].
 
-    `base_pose` is (x, y, yaw) of `base_footprint` in the world; the default is the
-    expert's pose of the experiment: task frame at (0.88, 0.20, 2.9°) in
-    `base_footprint`.
+    `base_pose` is (x, y, yaw) of `base_footprint` in the world; None means the
+    expert's pose of the experiment, where the task frame lies at `expert_task`
+    = (0.88 m, 0.20 m, 2.9°) in `base_footprint`.
     """
 
     table: TableSettings = field(default_factory=TableSettings)
@@ -80,9 +80,10 @@ class SceneSettings:
     robot: RobotSettings = field(default_factory=RobotSettings)
     pick_xy: tuple[float, float] = (0.0, 0.0)
     place_xy: tuple[float, float] = (0.0, -0.15)
-    base_pose: tuple[float, float, float] = (-0.8887, -0.1552, -0.0506)
+    base_pose: tuple[float, float, float] | None = None
+    expert_task: tuple[float, float, float] = (0.88, 0.20, math.radians(2.9))
     base_range: float = 3.0  # |x|, |y| limit of the base on the floor [m]
-    lift: float = 0.15  # initial lift [m]
+    lift: float = 0.0  # initial lift [m]; the expert pose is reachable at the bottom
     arm_home: tuple[float, ...] = (0.20, -1.34, -0.20, 1.94, -1.57, 1.37, 0.0)
     head: tuple[float, float] | None = None  # (pan, tilt) [rad]; None: look at the pick marker
     lamp_height: float = 1.6
@@ -94,11 +95,16 @@ class SceneSettings:
         if self.timestep <= 0:
             raise InvalidSetting(f"timestep must be > 0 s, got {self.timestep}")
 
+    @property
+    def initial_base_pose(self) -> tuple[float, float, float]:
+        """(x [m], y [m], yaw [rad]) of the base in the world at reset."""
+        return self.base_pose or base_pose_from_task(self.expert_task)
 
-def base_pose_from_task(T_base_task_xyyaw: tuple[float, float, float]) -> tuple[float, ...]:
+
+def base_pose_from_task(task_in_base: tuple[float, float, float]) -> tuple[float, float, float]:
     """World pose (x, y, yaw) of the base when the task (world) frame is at
-    (x, y, yaw) in `base_footprint`."""
-    x, y, yaw = T_base_task_xyyaw
+    `task_in_base` = (x [m], y [m], yaw [rad]) in `base_footprint`."""
+    x, y, yaw = task_in_base
     c, s = math.cos(yaw), math.sin(yaw)
     return (-(c * x + s * y), -(-s * x + c * y), -yaw)
 

@@ -1,0 +1,168 @@
+"""The MuJoCo scene: compiles cleanly, agrees with Pinocchio, and its physics holds up."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from itcm.errors import InvalidSetting, UnknownName
+from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME, WRIST_FRAME
+from sim.physics import ROBOT_JOINTS, Physics
+from sim.scene import SceneSettings, base_pose_from_task, build_spec
+
+
+@pytest.fixture(scope="module")
+def physics():
+    p = Physics()
+    yield p
+    p.close()
+
+
+def test_scene_compiles_and_steps_without_warnings():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        model = build_spec().compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data, nstep=50)
+    counts = [w.number for w in data.warning]
+    assert not any(counts), counts
+    assert np.isfinite(data.qpos).all()
+    names = {model.actuator(i).name for i in range(model.nu)}
+    assert {"torso_lift", "arm_1", "arm_7", "head_1", "head_2", "gripper_fingers"} <= names
+
+
+def test_expert_base_pose_puts_the_task_at_the_expert_offset():
+    pose = base_pose_from_task((0.88, 0.20, math.radians(2.9)))
+    assert pose == SceneSettings().initial_base_pose
+    p = Physics(SceneSettings(base_pose=pose))
+    T_base_world = np.linalg.inv(p.base_pose())
+    np.testing.assert_allclose(T_base_world[:2, 3], [0.88, 0.20], atol=1e-12)
+    yaw = math.atan2(T_base_world[1, 0], T_base_world[0, 0])
+    assert yaw == pytest.approx(math.radians(2.9), abs=1e-12)
+
+
+def test_fk_agrees_with_pinocchio_at_1000_configurations(physics, kin, rng):
+    n = 1000
+    q = rng.uniform(kin.arm_lower, kin.arm_upper, (n, 7))
+    lift = rng.uniform(*kin.lift_limits, n)
+    base = np.c_[rng.uniform(-1, 1, (n, 2)), rng.uniform(-math.pi, math.pi, n)]
+    T_wrist = kin.fk(WRIST_FRAME, q, lift)
+    T_tcp = kin.fk(TCP_FRAME, q, lift)
+    worst = 0.0
+    for i in range(n):
+        physics.set_base_pose(tuple(base[i]))
+        physics.set_joints({LIFT_JOINT: lift[i], **dict(zip(ARM_JOINTS, q[i], strict=True))})
+        mujoco.mj_kinematics(physics.model, physics.data)
+        T_wb = physics.base_pose()
+        for T_ref, T_mj in (
+            (T_wrist[i], physics.body_pose(WRIST_FRAME)),
+            (T_tcp[i], physics.site_pose(TCP_FRAME)),
+        ):
+            T_b = np.linalg.solve(T_wb, T_mj)
+            worst = max(worst, np.abs(T_b[:3, 3] - T_ref[:3, 3]).max())
+            rot = Rotation.from_matrix(T_b[:3, :3] @ T_ref[:3, :3].T).magnitude()
+            worst = max(worst, rot)
+    physics.reset()
+    assert worst < 1e-9, worst
+
+
+def test_cup_stands_still_on_the_table(physics):
+    physics.reset()
+    start = physics.cup_pose()[:3, 3]
+    physics.step(int(5.0 / physics.model.opt.timestep))
+    drift = np.linalg.norm(physics.cup_pose()[:3, 3] - start)
+    assert drift < 1e-3, drift
+    assert start[2] == pytest.approx(SceneSettings().table.height, abs=1e-3)
+
+
+def _ik(kin, T_goal, lift, q0, iterations=400):
+    """Damped least squares IK on the Pinocchio model (test helper)."""
+    q = q0.copy()
+    for _ in range(iterations):
+        T = kin.fk(TCP_FRAME, q, lift)
+        e = np.r_[
+            T_goal[:3, 3] - T[:3, 3], Rotation.from_matrix(T_goal[:3, :3] @ T[:3, :3].T).as_rotvec()
+        ]
+        J = kin.arm_jacobian(q, TCP_FRAME, lift)[0]
+        q = np.clip(
+            q + 0.5 * J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), e),
+            kin.arm_lower + 1e-3,
+            kin.arm_upper - 1e-3,
+        )
+    return q, float(np.linalg.norm(e))
+
+
+def test_gripper_grasps_and_lifts_the_cup(kin, rng):
+    settings = SceneSettings(base_pose=base_pose_from_task((0.72, -0.05, 0.0)), lift=0.05)
+    p = Physics(settings)
+    cup = p.cup_pose()
+    T_goal = p.in_base(cup)
+    T_goal[:3, :3] = np.linalg.solve(p.base_pose()[:3, :3], np.eye(3))  # level, approach +x
+    T_goal[2, 3] += 0.045
+    for _ in range(20):  # random restarts: DLS from one start can stall at a joint limit
+        q, err = _ik(kin, T_goal, settings.lift, rng.uniform(kin.arm_lower, kin.arm_upper))
+        if err < 1e-6:
+            break
+    assert err < 1e-6
+    p.set_joints(dict(zip(ARM_JOINTS, q, strict=True)))
+    p.step(250)
+    z0 = p.cup_pose()[2, 3]
+    p.set_gripper(0.0, teleport=False)
+    p.step(500)
+    opening = p.joint_positions(("gripper_left_finger_joint",))[0]
+    assert opening == pytest.approx(SceneSettings().cup.radius, abs=3e-3)
+    p.command({LIFT_JOINT: settings.lift + 0.10})
+    p.step(2000)
+    rise = p.cup_pose()[2, 3] - z0
+    assert rise == pytest.approx(0.10, abs=5e-3), rise
+    tcp_to_cup = np.linalg.norm(p.tcp_pose()[:3, 3] - p.cup_pose()[:3, 3])
+    assert tcp_to_cup < 0.06
+    p.close()
+
+
+def test_head_camera_sees_the_cup(physics):
+    physics.reset()
+    img = physics.render()
+    cam = physics.settings.camera
+    assert img.shape == (cam.height, cam.width, 3)
+    p_cup = physics.cup_pose() @ np.array([0.0, 0.0, 0.06, 1.0])
+    x, y, z = np.linalg.solve(physics.camera_pose(), p_cup)[:3]
+    f = (cam.height / 2) / math.tan(math.radians(cam.fovy_deg) / 2)
+    u, v = int(round(cam.width / 2 + f * x / z)), int(round(cam.height / 2 + f * y / z))
+    assert 0 <= u < cam.width and 0 <= v < cam.height
+    r, g, b = img[v, u].astype(int)
+    assert r > 120 and r > 2 * g and r > 2 * b, (u, v, img[v, u])
+    # A pixel well away from the cup is not cup coloured (the table or floor).
+    r2, g2, b2 = img[5, 5].astype(int)
+    assert not (r2 > 2 * g2 and r2 > 2 * b2)
+
+
+def test_bad_input_is_a_clear_error(physics):
+    with pytest.raises(UnknownName, match="valid joints"):
+        physics.set_joints({"arm_8_joint": 0.0})
+    with pytest.raises(InvalidSetting, match="off the floor"):
+        physics.set_base_pose((5.0, 0.0, 0.0))
+    with pytest.raises(InvalidSetting, match="finite"):
+        physics.set_base_pose((float("nan"), 0.0, 0.0))
+    with pytest.raises(InvalidSetting, match="yaw"):
+        physics.set_base_pose((0.0, 0.0, 4.0))
+    with pytest.raises(InvalidSetting, match="arm_home"):
+        SceneSettings(arm_home=(0.0,) * 6)
+
+
+def test_named_quantities_are_copies(physics):
+    q = physics.joint_positions()
+    assert len(q) == len(ROBOT_JOINTS)
+    assert not np.shares_memory(q, physics.data.qpos)
+    T = physics.tcp_pose()
+    T[:] = 0.0
+    assert np.abs(physics.tcp_pose()).sum() > 0
+    assert not np.shares_memory(
+        physics.render(width=64, height=48), physics.render(width=64, height=48)
+    )
+    assert {*HEAD_JOINTS} <= set(physics.joint_names())
