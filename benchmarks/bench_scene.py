@@ -25,9 +25,8 @@ def main(seconds: float = 3.0) -> None:
     rate = n / elapsed
     print(f"scene: nq={model.nq} nv={model.nv} nu={model.nu} ngeom={model.ngeom}")
     print(f"steps/s (arm held by servos, 1 core): {rate:,.0f}")
-    print(
-        f"real-time factor at dt={model.opt.timestep * 1e3:.1f} ms: {rate * model.opt.timestep:.1f}x"
-    )
+    dt = model.opt.timestep
+    print(f"real-time factor at dt={dt * 1e3:.1f} ms: {rate * dt:.1f}x")
     print(f"contacts at the end: {data.ncon}")
 
 

@@ -94,7 +94,9 @@ def test_shoulder_frame_moves_with_lift_only(kin, rng):
     q, _ = _random_q(kin, rng, 10)
     for lift in (0.0, 0.2):
         p = kin.shoulder_position(lift)
-        np.testing.assert_allclose(p, kin.shoulder_position(0.0) + [0, 0, lift], atol=1e-15)
+        np.testing.assert_allclose(
+            p, kin.shoulder_position(0.0) + np.array([0.0, 0.0, lift]), atol=1e-15
+        )
         T_sh = kin.fk_shoulder(TCP_FRAME, q)
         T_base = kin.fk(TCP_FRAME, q, lift)
         np.testing.assert_allclose(T_base[:, :3, 3] - p, T_sh[:, :3, 3], atol=1e-12)

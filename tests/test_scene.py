@@ -133,7 +133,7 @@ def test_head_camera_sees_the_cup(physics):
     p_cup = physics.cup_pose() @ np.array([0.0, 0.0, 0.06, 1.0])
     x, y, z = np.linalg.solve(physics.camera_pose(), p_cup)[:3]
     f = (cam.height / 2) / math.tan(math.radians(cam.fovy_deg) / 2)
-    u, v = int(round(cam.width / 2 + f * x / z)), int(round(cam.height / 2 + f * y / z))
+    u, v = round(cam.width / 2 + f * x / z), round(cam.height / 2 + f * y / z)
     assert 0 <= u < cam.width and 0 <= v < cam.height
     r, g, b = img[v, u].astype(int)
     assert r > 120 and r > 2 * g and r > 2 * b, (u, v, img[v, u])
