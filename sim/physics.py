@@ -106,7 +106,7 @@ class Physics:
         self.set_gripper(0.05)
         mujoco.mj_forward(self.model, self.data)
         if s.head is None:
-            self.look_at(np.array([*s.pick_xy, s.table.height]))
+            self.look_at(np.array([*s.pick_xy, s.table.height if s.furniture else 0.0]))
         else:
             self.set_joints(dict(zip(HEAD_JOINTS, s.head, strict=True)))
             mujoco.mj_forward(self.model, self.data)

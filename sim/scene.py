@@ -88,6 +88,7 @@ class SceneSettings:
     head: tuple[float, float] | None = None  # (pan, tilt) [rad]; None: look at the pick marker
     lamp_height: float = 1.6
     timestep: float = 0.002
+    furniture: bool = True  # table and cup; off for recording the workspace in free space
 
     def __post_init__(self) -> None:
         if len(self.arm_home) != len(ARM_JOINTS):
@@ -224,10 +225,11 @@ def build_spec(settings: SceneSettings | None = None) -> mujoco.MjSpec:
     spec.site(TCP_FRAME).pos = [s.robot.tcp_offset, 0.0, 0.0]
     _add_head_camera(spec, s.camera)
     _attach_room(spec)
-    _attach(spec.worldbody, "table.xml", "table_")
-    _size_table(spec, s.table)
-    _attach(spec.worldbody, "cup.xml", "cup_", (s.pick_xy[0], s.pick_xy[1], s.table.height))
-    _size_cup(spec, s.cup)
+    if s.furniture:
+        _attach(spec.worldbody, "table.xml", "table_")
+        _size_table(spec, s.table)
+        _attach(spec.worldbody, "cup.xml", "cup_", (s.pick_xy[0], s.pick_xy[1], s.table.height))
+        _size_cup(spec, s.cup)
     for name, xy in (("room_pick_marker", s.pick_xy), ("room_place_marker", s.place_xy)):
         spec.geom(name).pos = [xy[0], xy[1], s.table.height + 0.0005]
     spec.light("room_lamp").pos = [s.pick_xy[0], s.pick_xy[1], s.lamp_height]

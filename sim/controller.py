@@ -1,0 +1,217 @@
+"""Whole-body differential-IK controller (mink QP) that tracks a TCP goal pose.
+
+The slave side of the telemanipulation chain: every control period it solves a QP
+for joint velocities that move the controlled frame (the TCP, or `arm_7_link`)
+toward a goal pose in `base_footprint`, subject to joint position limits, joint
+velocity limits (the URDF's) and self-collision avoidance between the forearm and
+gripper and the base, torso and head. Position is weighted far above orientation,
+so a goal out of reach is approached in position first. It integrates its own
+joint command (like PAL's whole-body controller) and hands it to the position
+servos; the lift is frozen or solved for.
+
+The controller owns a separate MuJoCo model of the robot alone, rooted at
+`base_footprint`, so its world frame is the base frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mink
+import mujoco
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from itcm.errors import InvalidSetting
+from itcm.robot import (
+    ARM_JOINTS,
+    LIFT_JOINT,
+    TCP_FRAME,
+    TOOL_FRAME,
+    WRIST_FRAME,
+    RobotSettings,
+    TiagoKinematics,
+)
+from sim.robot_spec import tiago_spec
+from sim.scene import ASSETS
+
+FOREARM_GEOMS = (
+    "arm_4_link_collision",
+    "arm_5_link_collision",
+    "arm_6_link_collision",
+    "gripper_palm",
+    "gripper_left_finger",
+    "gripper_right_finger",
+)
+BODY_GEOMS = (
+    "base_link_collision",
+    "base_cover_link_collision",
+    "torso_fixed_link_collision",
+    "head_1_link_collision",
+    "head_2_link_collision",
+)
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """Whole-body controller.
+
+    Attributes:
+        rate_hz: control rate [Hz].
+        frame: controlled frame, `gripper_grasp_link` (TCP) or `arm_7_link`.
+        position_cost, orientation_cost: task weights [1/m], [1/rad]; position ≫
+            orientation keeps position first when the goal is out of reach.
+        posture_cost: weight of a pull toward `posture` in the null space [1/rad].
+        lm_damping: Levenberg–Marquardt damping of the frame task.
+        use_lift: solve for the lift too (else it is held where it is).
+        velocity_scale: fraction of the URDF joint velocity limits used.
+        collision_margin: minimum distance [m] kept between forearm/gripper and body.
+        collision_detection: distance [m] under which a pair becomes a constraint.
+        posture: arm posture (7,) [rad] of the null-space task.
+        solver: QP solver for qpsolvers.
+    """
+
+    rate_hz: float = 50.0
+    frame: str = TCP_FRAME
+    position_cost: float = 1.0
+    orientation_cost: float = 0.05
+    posture_cost: float = 1e-3
+    lm_damping: float = 1e-3
+    use_lift: bool = False
+    velocity_scale: float = 1.0
+    collision_margin: float = 0.02
+    collision_detection: float = 0.10
+    posture: tuple[float, ...] = (1.2, -0.6, -1.6, 1.5, -1.2, 0.8, 0.0)
+    solver: str = "daqp"
+
+    def __post_init__(self) -> None:
+        if self.frame not in (TCP_FRAME, WRIST_FRAME):
+            raise InvalidSetting(f"controller frame must be {TCP_FRAME} or {WRIST_FRAME}")
+        if not self.rate_hz > 0:
+            raise InvalidSetting(f"controller rate must be > 0 Hz, got {self.rate_hz}")
+        if len(self.posture) != 7:
+            raise InvalidSetting(f"controller posture needs 7 values, got {self.posture}")
+
+
+@dataclass(frozen=True)
+class TrackingError:
+    """Error of the controller's own state to the goal: position [m], angle [rad]."""
+
+    position: float
+    orientation: float
+
+
+def ik_model(robot: RobotSettings) -> mujoco.MjModel:
+    """The robot alone, base fixed at the origin, lift and arm joints only, gripper on."""
+    spec = tiago_spec(robot.urdf_path, actuated=False)
+    gripper = mujoco.MjSpec.from_file(str(ASSETS / "gripper.xml"))
+    spec.body(TOOL_FRAME).add_frame().attach_body(gripper.worldbody.first_body(), "gripper_", "")
+    spec.site(TCP_FRAME).pos = [robot.tcp_offset, 0.0, 0.0]
+    if WRIST_FRAME not in [s.name for s in spec.sites]:
+        spec.body(WRIST_FRAME).add_site().name = WRIST_FRAME
+    keep = {LIFT_JOINT, *ARM_JOINTS}
+    for joint in list(spec.joints):
+        if joint.name not in keep:
+            spec.delete(joint)
+    for equality in list(spec.equalities):
+        spec.delete(equality)
+    for tendon in list(spec.tendons):
+        spec.delete(tendon)
+    for actuator in list(spec.actuators):
+        spec.delete(actuator)
+    return spec.compile()
+
+
+class WholeBodyController:
+    """Tracks `T_base_goal` of the controlled frame with a mink QP per period."""
+
+    def __init__(
+        self, settings: ControllerSettings | None = None, robot: RobotSettings | None = None
+    ) -> None:
+        self.settings = s = settings or ControllerSettings()
+        self.dt = 1.0 / s.rate_hz
+        self.model = ik_model(robot or RobotSettings())
+        m = self.model
+        self.configuration = mink.Configuration(m)
+        self._qadr = {n: int(m.joint(n).qposadr[0]) for n in (LIFT_JOINT, *ARM_JOINTS)}
+        self._arm = np.array([self._qadr[n] for n in ARM_JOINTS])
+        self._lift = self._qadr[LIFT_JOINT]
+        self.task = mink.FrameTask(
+            frame_name=s.frame,
+            frame_type="site",
+            position_cost=s.position_cost,
+            orientation_cost=s.orientation_cost,
+            lm_damping=s.lm_damping,
+        )
+        posture_cost = np.full(m.nv, s.posture_cost)
+        posture_cost[int(m.joint(LIFT_JOINT).dofadr[0])] = 0.0
+        self.posture = mink.PostureTask(m, cost=posture_cost)
+        q_posture = np.zeros(m.nq)
+        q_posture[self._arm] = s.posture
+        self.posture.set_target(q_posture)
+        velocities = {n: s.velocity_scale * v for n, v in _urdf_velocity_limits(robot).items()}
+        self.limits = [
+            mink.ConfigurationLimit(m),
+            mink.VelocityLimit(m, velocities),
+            mink.CollisionAvoidanceLimit(
+                m,
+                geom_pairs=[(list(FOREARM_GEOMS), list(BODY_GEOMS))],
+                minimum_distance_from_collisions=s.collision_margin,
+                collision_detection_distance=s.collision_detection,
+            ),
+        ]
+        self.constraints = (
+            []
+            if s.use_lift
+            else [mink.DofFreezingTask(m, dof_indices=[int(m.joint(LIFT_JOINT).dofadr[0])])]
+        )
+
+    def reset(self, lift: float, q_arm: np.ndarray) -> None:
+        """Start from the measured state: lift [m], arm (7,) [rad]."""
+        q = self.configuration.q.copy()
+        q[self._lift] = lift
+        q[self._arm] = q_arm
+        self.configuration.update(q)
+
+    @property
+    def q_arm(self) -> np.ndarray:
+        """Commanded arm joints (7,) [rad] (a copy)."""
+        return self.configuration.q[self._arm].copy()
+
+    @property
+    def lift(self) -> float:
+        return float(self.configuration.q[self._lift])
+
+    def frame_pose(self) -> np.ndarray:
+        """`T_base_frame` (4, 4) of the controlled frame at the commanded joints."""
+        return self.configuration.get_transform_frame_to_world(
+            self.settings.frame, "site"
+        ).as_matrix()
+
+    def error(self, T_base_goal: np.ndarray) -> TrackingError:
+        T = self.frame_pose()
+        angle = Rotation.from_matrix(T_base_goal[:3, :3] @ T[:3, :3].T).magnitude()
+        return TrackingError(float(np.linalg.norm(T_base_goal[:3, 3] - T[:3, 3])), float(angle))
+
+    def step(self, T_base_goal: np.ndarray) -> None:
+        """One control period toward `T_base_goal` (4, 4); updates the joint command."""
+        self.task.set_target(mink.SE3.from_matrix(T_base_goal))
+        v = mink.solve_ik(
+            self.configuration,
+            [self.task, self.posture],
+            self.dt,
+            self.settings.solver,
+            damping=1e-6,
+            limits=self.limits,
+            constraints=self.constraints,
+        )
+        self.configuration.integrate_inplace(v, self.dt)
+
+
+def _urdf_velocity_limits(robot: RobotSettings | None) -> dict[str, float]:
+    """Joint velocity limits [rad/s, m/s] of the lift and arm, from the URDF."""
+    kin = TiagoKinematics(robot)
+    return {
+        n: float(kin.model.velocityLimit[kin.model.joints[kin.model.getJointId(n)].idx_v])
+        for n in (LIFT_JOINT, *ARM_JOINTS)
+    }

@@ -1,0 +1,110 @@
+"""The virtual master: a Geomagic-Touch-class pen, its static scaled mapping and log.
+
+Frames: the pen pose `T_m_pen` is in the master's base frame `m` (x toward the
+operator's front, y to the left, z up; origin at the centre of the usable
+workspace). The mapping onto the slave goal in `base_footprint` is static (the
+same pen pose always gives the same goal):
+
+    p_goal = slave_origin + scale · p_pen,     R_goal = R_pen,
+
+so the pen at the workspace centre and level commands the TCP at `slave_origin`,
+level and pointing forward. With the recording filter on (the thesis' proof of
+concept) the goal height is fixed at `filter_height`, roll and pitch at 0, and only
+yaw follows the pen.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from itcm.errors import InvalidSetting
+from itcm.grid import matrix_from_rpy
+
+
+@dataclass(frozen=True)
+class MasterSettings:
+    """Pen device and mapping.
+
+    Attributes:
+        workspace: usable pen workspace (depth x, width y, height z) [m]; the Touch's
+            160 W × 120 H × 70 D mm.
+        yaw_limits: pen yaw range [rad] the gimbal allows.
+        rate_hz: sampling rate of the master's own signals [Hz].
+        scale: position scale pen → slave (slave metres per pen metre).
+        slave_origin: goal position [m] in `base_footprint` of the workspace centre.
+        filter: apply the recording filter (fixed height, roll = pitch = 0).
+        filter_height: goal TCP height [m] in `base_footprint` under the filter.
+    """
+
+    workspace: tuple[float, float, float] = (0.070, 0.160, 0.120)
+    yaw_limits: tuple[float, float] = (-2.2, 2.2)
+    rate_hz: float = 1000.0
+    scale: float = 10.0
+    slave_origin: tuple[float, float, float] = (0.55, -0.30, 0.60)
+    filter: bool = True
+    filter_height: float = 0.41
+
+    def __post_init__(self) -> None:
+        if min(self.workspace) <= 0 or self.scale <= 0 or self.rate_hz <= 0:
+            raise InvalidSetting(f"master workspace, scale and rate must be > 0: {self}")
+        if not self.yaw_limits[0] < self.yaw_limits[1]:
+            raise InvalidSetting(f"master yaw_limits must be increasing, got {self.yaw_limits}")
+
+    @property
+    def half_workspace(self) -> np.ndarray:
+        return np.asarray(self.workspace) / 2
+
+
+@dataclass(frozen=True)
+class PenSamples:
+    """Pen signals over time (the master's log).
+
+    Attributes:
+        t: (N,) time [s].
+        position: (N, 3) pen position in the master frame [m].
+        rpy: (N, 3) pen roll, pitch, yaw [rad].
+        coupled: (N,) coupling (clutch) button held: the slave follows.
+        gripper: (N,) gripper button held: close the gripper.
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    rpy: np.ndarray
+    coupled: np.ndarray
+    gripper: np.ndarray
+
+    def poses(self) -> np.ndarray:
+        """`T_m_pen` (N, 4, 4)."""
+        T = np.tile(np.eye(4), (len(self.t), 1, 1))
+        T[:, :3, :3] = matrix_from_rpy(self.rpy)
+        T[:, :3, 3] = self.position
+        return T
+
+
+class MasterDevice:
+    """Clamps pen poses to the device's workspace and maps them to slave goals."""
+
+    def __init__(self, settings: MasterSettings | None = None) -> None:
+        self.settings = settings or MasterSettings()
+
+    def clamp(self, position: np.ndarray, rpy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pen (N, 3) positions and (N, 3) angles held inside the device's reach."""
+        h = self.settings.half_workspace
+        rpy = np.array(rpy, float)
+        rpy[..., 2] = np.clip(rpy[..., 2], *self.settings.yaw_limits)
+        return np.clip(position, -h, h), rpy
+
+    def goal(self, position: np.ndarray, rpy: np.ndarray) -> np.ndarray:
+        """Slave goals `T_base_goal` (N, 4, 4) of pen positions (N, 3) and angles (N, 3)."""
+        s = self.settings
+        position, rpy = self.clamp(np.atleast_2d(position), np.atleast_2d(rpy))
+        p = np.asarray(s.slave_origin) + s.scale * position
+        if s.filter:
+            p[:, 2] = s.filter_height
+            rpy = rpy * np.array([0.0, 0.0, 1.0])
+        T = np.tile(np.eye(4), (p.shape[0], 1, 1))
+        T[:, :3, :3] = matrix_from_rpy(rpy)
+        T[:, :3, 3] = p
+        return T
