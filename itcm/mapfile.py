@@ -1,0 +1,215 @@
+"""Map files: our versioned `.npz` format and the thesis' text exchange format.
+
+`save_map` / `load_map`: one `np.savez_compressed` archive holding the arrays
+(`cells` int64 (M, 6), `score`, `manip`, `visib` float64 (M,), `T_tcp_base` float64
+(M, 4, 4)) and `meta`, a JSON string:
+
+    {"format": "itcm-map", "format_version": 1,
+     "grid": {"step": .., "rot_step": .., "z_origin": ..},
+     "n_cells": M, "meta": {MapMeta's fields: reference_height, lift, robot_hash,
+     sources, n_samples, n_kept, kind, settings, centre_error, centre_angle}}
+
+Python's JSON writes floats with `repr`, so every value reads back exactly.
+
+`export_text` / `import_text`: one row per cell, `score x y z R11 R12 R13 R21 … R33`
+of the cell-centre pose of the base in the TCP frame [m], numbers in `%.17g` so
+they read back exactly.
+
+Every file is written atomically (`itcm.atomic.atomic_path`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import zipfile
+import zlib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from itcm.atomic import atomic_path
+from itcm.errors import InvalidSetting, MapFormatError
+from itcm.grid import Grid
+from itcm.map import ItcmMap, MapMeta
+
+FORMAT_NAME = "itcm-map"
+FORMAT_VERSION = 1
+_ARRAYS = ("cells", "score", "manip", "visib", "T_tcp_base")
+_TEXT_COLUMNS = 13
+
+
+def _meta_to_json(meta: MapMeta) -> dict[str, Any]:
+    d = dataclasses.asdict(meta)
+    d["sources"] = list(meta.sources)
+    d["centre_error"] = list(meta.centre_error)
+    return d
+
+
+def _meta_from_json(d: dict[str, Any], path: Path) -> MapMeta:
+    names = {f.name for f in dataclasses.fields(MapMeta)}
+    unknown = sorted(set(d) - names)
+    if unknown:
+        raise MapFormatError(f"{path}: unknown metadata {unknown} for format version 1")
+    d = dict(d)
+    if "sources" in d:
+        d["sources"] = tuple(str(s) for s in d["sources"])
+    if "centre_error" in d:
+        d["centre_error"] = tuple(float(e) for e in d["centre_error"])
+    return MapMeta(**d)
+
+
+def save_map(itcm_map: ItcmMap, path: str | Path) -> None:
+    """Write `itcm_map` to `path` (any name; `.npz` by convention), atomically."""
+    header = {
+        "format": FORMAT_NAME,
+        "format_version": FORMAT_VERSION,
+        "grid": dataclasses.asdict(itcm_map.grid),
+        "n_cells": len(itcm_map),
+        "meta": _meta_to_json(itcm_map.meta),
+    }
+    arrays = {name: getattr(itcm_map, name) for name in _ARRAYS}
+    with atomic_path(path) as tmp, tmp.open("wb") as f:
+        # A file object, not a name: numpy would append ".npz" to the temporary's.
+        np.savez_compressed(f, meta=np.array(json.dumps(header)), **arrays)
+
+
+def _read_npz(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            names = set(npz.files)
+            missing = sorted({"meta", *_ARRAYS} - names)
+            if missing:
+                raise MapFormatError(f"{path}: not an ITCM map file (no {missing})")
+            header = json.loads(str(npz["meta"][()]))
+            arrays = {name: npz[name] for name in _ARRAYS}
+    except FileNotFoundError as err:
+        raise MapFormatError(f"map file not found: {path}") from err
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as err:
+        raise MapFormatError(f"{path}: damaged or not a map file ({err})") from err
+    if not isinstance(header, dict):
+        raise MapFormatError(f"{path}: metadata is not a JSON object")
+    return header, arrays
+
+
+def load_map(path: str | Path, robot_hash: str | None = None) -> ItcmMap:
+    """Read a map written by `save_map`.
+
+    Args:
+        path: the map file.
+        robot_hash: if given, the `TiagoKinematics.model_hash` the map must be of.
+
+    Raises:
+        MapFormatError: a missing, damaged or truncated file; another format name
+            or version; a map of another robot than `robot_hash`.
+    """
+    path = Path(path)
+    header, arrays = _read_npz(path)
+    name, version = header.get("format"), header.get("format_version")
+    if name != FORMAT_NAME:
+        raise MapFormatError(f"{path}: format {name!r}, expected {FORMAT_NAME!r}")
+    if version != FORMAT_VERSION:
+        raise MapFormatError(
+            f"{path}: format version {version!r}, this program reads version {FORMAT_VERSION}"
+        )
+    try:
+        grid = Grid(**header["grid"])
+        meta = _meta_from_json(header["meta"], path)
+        n_cells = int(header["n_cells"])
+    except (KeyError, TypeError, ValueError) as err:
+        raise MapFormatError(f"{path}: damaged metadata ({err})") from err
+    if robot_hash is not None and meta.robot_hash != robot_hash:
+        raise MapFormatError(
+            f"{path}: map of robot {meta.robot_hash!r}, expected robot {robot_hash!r}"
+        )
+    if arrays["cells"].shape[0] != n_cells:
+        raise MapFormatError(f"{path}: {arrays['cells'].shape[0]} cells, the header says {n_cells}")
+    try:
+        return ItcmMap(grid=grid, meta=meta, **arrays)
+    except InvalidSetting as err:
+        raise MapFormatError(f"{path}: {err}") from err
+
+
+def export_text(itcm_map: ItcmMap, path: str | Path) -> None:
+    """Write the thesis' text map: per cell `score x y z R11 … R33`, atomically.
+
+    The pose is the cell centre, the base in the TCP frame [m]; rows in key order.
+    """
+    centres = itcm_map.centres()
+    rows = np.concatenate(
+        [itcm_map.score[:, None], centres[:, :3, 3], centres[:, :3, :3].reshape(-1, 9)], axis=1
+    )
+    with atomic_path(path) as tmp:
+        np.savetxt(tmp, rows, fmt="%.17g")
+
+
+def _parse_rows(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Rows (K, 13) of a text map, and their line numbers (K,) (blank lines skipped)."""
+    try:
+        lines = path.read_text().splitlines()
+    except FileNotFoundError as err:
+        raise MapFormatError(f"text map not found: {path}") from err
+    except (OSError, UnicodeDecodeError) as err:
+        raise MapFormatError(f"{path}: unreadable text map ({err})") from err
+    rows, numbers = [], []
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        fields = line.split()
+        try:
+            values = [float(v) for v in fields]
+        except ValueError:
+            values = []
+        if len(values) != _TEXT_COLUMNS or not all(math.isfinite(v) for v in values):
+            raise MapFormatError(
+                f"{path}:{number}: expected {_TEXT_COLUMNS} finite numbers "
+                f"(score x y z R11 … R33), got {line.strip()!r}"
+            )
+        rows.append(values)
+        numbers.append(number)
+    return np.array(rows, float).reshape(-1, _TEXT_COLUMNS), np.array(numbers, np.int64)
+
+
+def import_text(path: str | Path, grid: Grid, meta: MapMeta | None = None) -> ItcmMap:
+    """Read a text map onto `grid`: each row's pose is re-discretised to its cell.
+
+    The text holds only the combined score, so `manip` and `visib` are both set
+    to it (their mean stays the score), and `T_tcp_base` to the row's pose.
+
+    Raises:
+        MapFormatError: a row that is not 13 finite numbers (naming the line), a
+            rotation that is not orthonormal, or two rows in the same cell.
+    """
+    path = Path(path)
+    rows, lines = _parse_rows(path)
+    T = np.tile(np.eye(4), (rows.shape[0], 1, 1))
+    T[:, :3, 3] = rows[:, 1:4]
+    T[:, :3, :3] = rows[:, 4:].reshape(-1, 3, 3)
+    R = T[:, :3, :3]
+    err = np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max(axis=(1, 2), initial=0.0)
+    not_rotation = (err > 1e-6) | (np.linalg.det(R) < 0)
+    if not_rotation.any():
+        line = lines[np.flatnonzero(not_rotation)[0]]
+        raise MapFormatError(f"{path}:{line}: R11 … R33 is not a rotation matrix")
+    cells = grid.cells(T)
+    keys = Grid.keys(cells)
+    order = np.argsort(keys, kind="stable")
+    same = np.flatnonzero(np.diff(keys[order]) == 0)
+    if same.size:
+        i, j = sorted(order[same[0] : same[0] + 2])
+        raise MapFormatError(
+            f"{path}: lines {lines[i]} and {lines[j]} fall in the same cell {cells[i].tolist()}"
+            " (at pitch ±90° several cells of the grid share one centre pose)"
+        )
+    score = rows[:, 0]
+    return ItcmMap(
+        grid=grid,
+        cells=cells,
+        score=score,
+        manip=score,
+        visib=score,
+        T_tcp_base=T,
+        meta=meta or MapMeta(),
+    )
