@@ -1,0 +1,106 @@
+"""`itcm build` and `itcm export`: files written only on success, and what they hold."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("itcm.recording")
+
+from itcm.build_command import build_and_write, load_scenario
+from itcm.builder import BuildSettings, build_map
+from itcm.cli import main
+from itcm.errors import InvalidRecording, InvalidSetting
+from itcm.mapfile import load_map
+from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME, RobotSettings
+
+
+def _samples(kin, rng, n, height=0.41):
+    q = rng.uniform(kin.arm_lower, kin.arm_upper, (8 * n, 7))
+    lift = height - kin.fk(TCP_FRAME, q, 0.0)[:, 2, 3] + rng.uniform(-0.02, 0.02, 8 * n)
+    ok = (lift >= 0.0) & (lift <= 0.35)
+    return q[ok][:n], lift[ok][:n]
+
+
+def _write_npz(path, q, lift):
+    names = np.array([*ARM_JOINTS, LIFT_JOINT, "head_1_joint"])
+    positions = np.concatenate([q, lift[:, None], np.zeros((len(q), 1))], axis=1)
+    stamps = np.arange(len(q), dtype=np.int64) * 20_000_000
+    np.savez(path, names=names, positions=positions, stamps=stamps)
+
+
+def test_a_bad_recording_writes_nothing(kin, rng, tmp_path):
+    q, lift = _samples(kin, rng, 100)
+    nan = q.copy()
+    nan[3, 0] = np.nan
+    out_of_limits = q.copy()
+    out_of_limits[5, 6] = kin.arm_lower[6] - 0.1
+    q_high, lift_high = _samples(kin, rng, 100, height=1.0)
+    for arm, lf in (
+        (nan, lift),
+        (out_of_limits, lift),
+        (np.zeros((0, 7)), np.zeros(0)),
+        (q_high, lift_high),
+    ):
+        with pytest.raises(InvalidRecording):
+            build_and_write(
+                arm,
+                lf,
+                kin,
+                BuildSettings(),
+                tmp_path / "m.npz",
+                png=tmp_path / "m.png",
+                text=tmp_path / "m.txt",
+            )
+        assert list(tmp_path.iterdir()) == []
+
+
+def test_build_command_writes_the_map_png_and_text(kin, rng, tmp_path, capsys):
+    q, lift = _samples(kin, rng, 2000)
+    bags = [tmp_path / "a.npz", tmp_path / "b.npz"]
+    _write_npz(bags[0], q[:1200], lift[:1200])
+    _write_npz(bags[1], q[1200:], lift[1200:])
+    out, png, text = tmp_path / "out" / "map.npz", tmp_path / "map.png", tmp_path / "map.txt"
+    argv = ["build", *map(str, bags), "--out", str(out), "--png", str(png), "--text", str(text)]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "samples read 2000, in the height band 2000" in printed
+    m = load_map(out, robot_hash=kin.model_hash)
+    expected = build_map(q, lift, kin, BuildSettings())
+    np.testing.assert_array_equal(m.cells, expected.cells)
+    np.testing.assert_array_equal(m.score, expected.score)
+    assert m.meta.sources == tuple(map(str, bags))
+    assert f"cells {len(m)}" in printed
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(text.read_text().splitlines()) == len(m)
+    scores = np.loadtxt(text)[:, 0]
+    np.testing.assert_array_equal(scores, m.score)
+
+    export_text = tmp_path / "again.txt"
+    assert main(["export", str(out), "--text", str(export_text)]) == 0
+    assert export_text.read_text() == text.read_text()
+
+
+def test_build_command_reads_the_scenario_and_reports_errors(kin, rng, tmp_path, capsys):
+    q, lift = _samples(kin, rng, 300, height=0.6)
+    bag = tmp_path / "high.npz"
+    _write_npz(bag, q, lift)
+    out = tmp_path / "map.npz"
+    assert main(["build", str(bag), "--out", str(out)]) == 2
+    assert "no sample has its TCP within 0.41 ± 0.025 m" in capsys.readouterr().err
+    assert not out.exists()
+    scenario = tmp_path / "task.toml"
+    scenario.write_text("[build]\nreference_height = 0.6\n[build.grid]\nstep = 0.1\n")
+    assert main(["build", str(bag), "--out", str(out), "--scenario", str(scenario)]) == 0
+    m = load_map(out)
+    assert m.meta.reference_height == 0.6 and m.grid.step == 0.1 and m.grid.z_origin == -0.6
+    assert m.meta.settings["grid"]["step"] == 0.1
+
+
+def test_scenario_errors_are_clear(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[build]\nreference_hieght = 0.6\n")
+    with pytest.raises(InvalidSetting, match=r"bad\.toml \[build\]: unknown setting"):
+        load_scenario(bad)
+    assert load_scenario(None) == (BuildSettings(), RobotSettings())
+    assert main(["export", str(tmp_path / "none.npz")]) == 2
