@@ -43,7 +43,7 @@ def _convert(value: Any, hint: Any, where: str) -> Any:
             raise InvalidSetting(f"{where}: expected {len(args)} values, got {len(value)}")
         return tuple(
             _convert(v, a, f"{where}[{i}]")
-            for i, (v, a) in enumerate(zip(args, value, strict=True))
+            for i, (v, a) in enumerate(zip(value, args, strict=True))
         )
     if origin in (typing.Union, types.UnionType):
         for arg in typing.get_args(hint):

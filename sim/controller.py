@@ -65,6 +65,8 @@ class ControllerSettings:
         lm_damping: Levenberg–Marquardt damping of the frame task.
         use_lift: solve for the lift too (else it is held where it is).
         velocity_scale: fraction of the URDF joint velocity limits used.
+        limit_margin: distance [rad, m] kept from the joint limits, so that the servos'
+            overshoot never takes a joint past its URDF limit.
         collision_margin: minimum distance [m] kept between forearm/gripper and body.
         collision_detection: distance [m] under which a pair becomes a constraint.
         posture: arm posture (7,) [rad] of the null-space task.
@@ -79,6 +81,7 @@ class ControllerSettings:
     lm_damping: float = 1e-3
     use_lift: bool = False
     velocity_scale: float = 1.0
+    limit_margin: float = 0.01
     collision_margin: float = 0.02
     collision_detection: float = 0.10
     posture: tuple[float, ...] = (1.2, -0.6, -1.6, 1.5, -1.2, 0.8, 0.0)
@@ -151,7 +154,7 @@ class WholeBodyController:
         self.posture.set_target(q_posture)
         velocities = {n: s.velocity_scale * v for n, v in _urdf_velocity_limits(robot).items()}
         self.limits = [
-            mink.ConfigurationLimit(m),
+            mink.ConfigurationLimit(m, min_distance_from_limits=s.limit_margin),
             mink.VelocityLimit(m, velocities),
             mink.CollisionAvoidanceLimit(
                 m,

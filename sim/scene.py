@@ -83,7 +83,7 @@ class SceneSettings:
     base_pose: tuple[float, float, float] | None = None
     expert_task: tuple[float, float, float] = (0.88, 0.20, math.radians(2.9))
     base_range: float = 3.0  # |x|, |y| limit of the base on the floor [m]
-    lift: float = 0.0  # initial lift [m]; the expert pose is reachable at the bottom
+    lift: float = 0.03  # initial lift [m]; the expert pose is reachable up to ~0.04
     arm_home: tuple[float, ...] = (0.20, -1.34, -0.20, 1.94, -1.57, 1.37, 0.0)
     head: tuple[float, float] | None = None  # (pan, tilt) [rad]; None: look at the pick marker
     lamp_height: float = 1.6
