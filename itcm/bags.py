@@ -1,0 +1,286 @@
+"""Writing recordings as ROS 2 bags: joint states of the slave, pose and buttons of the master.
+
+Topics (ROS 2 Humble message types, CDR-serialised; the bag's log time of every
+message equals its header stamp):
+
+- `/joint_states` (`sensor_msgs/msg/JointState`): `header.frame_id` "", `name` the
+  joint names given to the writer, `position` [rad or m], `velocity` [rad/s or m/s]
+  and `effort` [N·m or N], the last two empty when not given (ROS's convention).
+- `/master/pose` (`geometry_msgs/msg/PoseStamped`): pose of the master's pen in the
+  frame `master_base` [m], orientation as a unit quaternion (x, y, z, w).
+- `/master/buttons` (`sensor_msgs/msg/Joy`): no axes, `buttons` [coupled, gripper]
+  as int32 0/1.
+
+The master topics exist only once something was written to them. A bag is written
+into a hidden temporary folder beside its path and renamed onto the path as the last
+step of `close()`, so a reader never finds a half-written bag there. Leaving the
+`with` block by an exception (KeyboardInterrupt included) closes the bag all the
+same: an interrupted recording keeps everything written before the interrupt. A
+process killed outright (SIGKILL, power loss) leaves only the temporary folder, and
+with sqlite3 storage nothing readable in it: rosbags commits the database on close.
+The bags are rosbag2 format version 9, written with `rosbags`.
+"""
+
+from __future__ import annotations
+
+import operator
+import os
+import shutil
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import Any, Self
+
+import numpy as np
+from rosbags.interfaces import Connection
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+from scipy.spatial.transform import Rotation
+
+from itcm.errors import InvalidSetting, ItcmError
+
+JOINT_STATES_TOPIC = "/joint_states"
+MASTER_POSE_TOPIC = "/master/pose"
+MASTER_BUTTONS_TOPIC = "/master/buttons"
+MASTER_FRAME = "master_base"
+JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
+POSE_TYPE = "geometry_msgs/msg/PoseStamped"
+JOY_TYPE = "sensor_msgs/msg/Joy"
+STORAGES: dict[str, StoragePlugin] = {"sqlite3": StoragePlugin.SQLITE3, "mcap": StoragePlugin.MCAP}
+
+_NS_PER_S = 1_000_000_000
+_MAX_STAMP_NS = (2**31) * _NS_PER_S  # builtin_interfaces/Time.sec is an int32
+_ROTATION_TOL = 1e-6
+_TYPESTORE = get_typestore(Stores.ROS2_HUMBLE)
+_T = _TYPESTORE.types
+
+
+def _stamp(stamp_ns: Any) -> int:
+    """`stamp_ns` as a Python int, checked to fit a ROS time [ns since the epoch]."""
+    try:
+        stamp = operator.index(stamp_ns)
+    except TypeError as err:
+        raise InvalidSetting(f"stamp_ns must be an integer [ns], got {stamp_ns!r}") from err
+    if not 0 <= stamp < _MAX_STAMP_NS:
+        raise InvalidSetting(f"stamp_ns must be in [0, 2³¹ s) [ns], got {stamp}")
+    return stamp
+
+
+def _header(stamp_ns: int, frame_id: str) -> Any:
+    sec, nanosec = divmod(stamp_ns, _NS_PER_S)
+    time = _T["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
+    return _T["std_msgs/msg/Header"](stamp=time, frame_id=frame_id)
+
+
+class BagWriter:
+    """A ROS 2 bag being recorded; use as a context manager.
+
+    Args:
+        path: folder of the bag to write.
+        joint_names: (J,) names of the joints, the order of every `position`.
+        storage: "sqlite3" (`<name>.db3`) or "mcap" (`<name>.mcap`).
+
+    An existing bag at `path` stays until this one is closed, and is then replaced.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        joint_names: Sequence[str],
+        *,
+        storage: str = "sqlite3",
+    ) -> None:
+        self.path = Path(path)
+        if storage not in STORAGES:
+            raise InvalidSetting(f"unknown bag storage {storage!r}; valid: {sorted(STORAGES)}")
+        names = tuple(joint_names)
+        if not names or not all(isinstance(n, str) and n for n in names):
+            raise InvalidSetting(f"joint_names must be non-empty strings, got {names!r}")
+        if len(set(names)) != len(names):
+            raise InvalidSetting(f"joint_names must be unique, got {names!r}")
+        self.joint_names = names
+        self.storage = storage
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._staging = Path(
+            tempfile.mkdtemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
+        )
+        try:
+            self._writer: Writer | None = Writer(
+                self._staging / self.path.name,
+                version=Writer.VERSION_LATEST,
+                storage_plugin=STORAGES[storage],
+            )
+            self._writer.open()
+            self._joint_states = self._writer.add_connection(
+                JOINT_STATES_TOPIC, JOINT_STATE_TYPE, typestore=_TYPESTORE
+            )
+        except BaseException:
+            shutil.rmtree(self._staging, ignore_errors=True)
+            raise
+        self._master: tuple[Connection, Connection] | None = None
+        self._no_values = np.zeros(0)
+        self._no_axes = np.zeros(0, dtype=np.float32)
+
+    @property
+    def closed(self) -> bool:
+        """The bag was closed (and is at `path`, unless closing failed)."""
+        return self._writer is None
+
+    def _open_writer(self) -> Writer:
+        if self._writer is None:
+            raise ItcmError(f"{self.path}: the bag is closed, nothing more can be written")
+        return self._writer
+
+    def _vector(self, name: str, value: np.ndarray | None, stamp_ns: int) -> np.ndarray:
+        if value is None:
+            return self._no_values
+        v = np.array(value, dtype=np.float64)
+        if v.shape != (len(self.joint_names),):
+            raise InvalidSetting(
+                f"{name} at stamp {stamp_ns} ns must have shape ({len(self.joint_names)},), "
+                f"got {v.shape}"
+            )
+        return v
+
+    def write_joint_state(
+        self,
+        stamp_ns: int,
+        position: np.ndarray,
+        velocity: np.ndarray | None = None,
+        effort: np.ndarray | None = None,
+    ) -> None:
+        """Write one `/joint_states` message.
+
+        Args:
+            stamp_ns: sample time [ns since the epoch, simulated or real].
+            position: (J,) joint positions [rad or m] in the order of `joint_names`;
+                all finite.
+            velocity: (J,) joint velocities [rad/s or m/s], or None (not recorded).
+            effort: (J,) joint efforts [N·m or N], or None (not recorded).
+        """
+        writer = self._open_writer()
+        stamp = _stamp(stamp_ns)
+        q = self._vector("position", position, stamp)
+        if q.size == 0:
+            raise InvalidSetting(f"position at stamp {stamp} ns is required")
+        bad = np.flatnonzero(~np.isfinite(q))
+        if bad.size:
+            raise InvalidSetting(
+                f"position of {self.joint_names[bad[0]]} at stamp {stamp} ns is {q[bad[0]]}"
+            )
+        msg = _T[JOINT_STATE_TYPE](
+            header=_header(stamp, ""),
+            name=list(self.joint_names),
+            position=q,
+            velocity=self._vector("velocity", velocity, stamp),
+            effort=self._vector("effort", effort, stamp),
+        )
+        writer.write(self._joint_states, stamp, _TYPESTORE.serialize_cdr(msg, JOINT_STATE_TYPE))
+
+    def write_master(
+        self, stamp_ns: int, T_base_pen: np.ndarray, coupled: bool, gripper: bool
+    ) -> None:
+        """Write the master's state: `/master/pose` and `/master/buttons`, both at `stamp_ns`.
+
+        Args:
+            stamp_ns: sample time [ns since the epoch].
+            T_base_pen: (4, 4) pose of the pen in `master_base` [m]; its rotation
+                part must be orthonormal with determinant +1 (to 1e-6).
+            coupled: the coupling (clutch) button is pressed.
+            gripper: the gripper button is pressed.
+        """
+        self.write_master_many(
+            [stamp_ns], np.asarray(T_base_pen, dtype=np.float64)[None], [coupled], [gripper]
+        )
+
+    def write_master_many(
+        self,
+        stamps_ns: Sequence[int] | np.ndarray,
+        T_base_pen: np.ndarray,
+        coupled: Sequence[bool] | np.ndarray,
+        gripper: Sequence[bool] | np.ndarray,
+    ) -> None:
+        """`write_master` for M samples at once (the master runs at ~1 kHz).
+
+        All samples are checked before any is written.
+
+        Args:
+            stamps_ns: (M,) sample times [ns since the epoch].
+            T_base_pen: (M, 4, 4) poses of the pen in `master_base` [m].
+            coupled: (M,) coupling button states.
+            gripper: (M,) gripper button states.
+        """
+        writer = self._open_writer()
+        stamps = [_stamp(s) for s in np.asarray(stamps_ns).reshape(-1).tolist()]
+        m = len(stamps)
+        T = np.asarray(T_base_pen, dtype=np.float64)
+        buttons = np.stack([np.asarray(coupled), np.asarray(gripper)], axis=-1)
+        if T.shape != (m, 4, 4) or buttons.shape != (m, 2):
+            raise InvalidSetting(
+                f"master samples: expected ({m}, 4, 4) poses and ({m},) buttons for {m} "
+                f"stamps, got {T.shape} and {buttons.shape}"
+            )
+        R = T[:, :3, :3]
+        with np.errstate(invalid="ignore"):
+            orthonormal = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2))
+            rigid = (
+                np.isfinite(T).all(axis=(1, 2))
+                & (orthonormal <= _ROTATION_TOL)
+                & (np.linalg.det(R) > 0)
+                & (T[:, 3] == [0.0, 0.0, 0.0, 1.0]).all(axis=1)
+            )
+        if not rigid.all():
+            k = int(np.flatnonzero(~rigid)[0])
+            raise InvalidSetting(
+                f"T_base_pen at stamp {stamps[k]} ns is not a finite rigid pose: {T[k]!r}"
+            )
+        if self._master is None:
+            self._master = (
+                writer.add_connection(MASTER_POSE_TOPIC, POSE_TYPE, typestore=_TYPESTORE),
+                writer.add_connection(MASTER_BUTTONS_TOPIC, JOY_TYPE, typestore=_TYPESTORE),
+            )
+        pose_conn, joy_conn = self._master
+        quats = Rotation.from_matrix(R).as_quat().tolist()  # (x, y, z, w)
+        positions = T[:, :3, 3].tolist()
+        pressed = buttons.astype(bool).astype(np.int32)
+        for stamp, (x, y, z), (qx, qy, qz, qw), b in zip(
+            stamps, positions, quats, pressed, strict=True
+        ):
+            pose = _T[POSE_TYPE](
+                header=_header(stamp, MASTER_FRAME),
+                pose=_T["geometry_msgs/msg/Pose"](
+                    position=_T["geometry_msgs/msg/Point"](x=x, y=y, z=z),
+                    orientation=_T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
+                ),
+            )
+            joy = _T[JOY_TYPE](header=_header(stamp, ""), axes=self._no_axes, buttons=b)
+            writer.write(pose_conn, stamp, _TYPESTORE.serialize_cdr(pose, POSE_TYPE))
+            writer.write(joy_conn, stamp, _TYPESTORE.serialize_cdr(joy, JOY_TYPE))
+
+    def close(self) -> None:
+        """Finish the bag and rename it onto `path`; calling it again does nothing.
+
+        If finishing fails, the temporary folder is removed and `path` is left as it was.
+        """
+        writer, self._writer = self._writer, None
+        if writer is None:
+            return
+        try:
+            writer.close()
+            if self.path.exists():  # an older bag: out of the way, removed with the staging
+                os.replace(self.path, self._staging / ".replaced")
+            os.replace(writer.path, self.path)
+        finally:
+            shutil.rmtree(self._staging, ignore_errors=True)
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
