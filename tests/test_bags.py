@@ -1,0 +1,230 @@
+"""BagWriter: round trips through rosbags, determinism, master topics, atomic close."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+from scipy.spatial.transform import Rotation
+
+from itcm.bags import (
+    JOINT_STATES_TOPIC,
+    MASTER_BUTTONS_TOPIC,
+    MASTER_FRAME,
+    MASTER_POSE_TOPIC,
+    BagWriter,
+)
+from itcm.errors import InvalidSetting, ItcmError
+from itcm.recording import load_recording
+from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT
+
+NAMES = (LIFT_JOINT, *ARM_JOINTS, *HEAD_JOINTS)
+T0_NS = 1_700_000_000_123_000_000
+DT_NS = 20_000_000  # 50 Hz
+
+
+def _stream(seed: int, seconds: float = 10.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stamps (N,) [ns] at 50 Hz and random positions and velocities (N, J)."""
+    rng = np.random.default_rng(seed)
+    n = round(50 * seconds)
+    stamps = T0_NS + DT_NS * np.arange(n, dtype=np.int64)
+    return stamps, rng.uniform(-2.0, 2.0, (n, len(NAMES))), rng.normal(size=(n, len(NAMES)))
+
+
+def _write(path: Path, seed: int = 0, storage: str = "sqlite3") -> tuple[np.ndarray, ...]:
+    stamps, q, dq = _stream(seed)
+    with BagWriter(path, NAMES, storage=storage) as bag:
+        for t, qk, dqk in zip(stamps, q, dq, strict=True):
+            bag.write_joint_state(int(t), qk, velocity=dqk)
+    return stamps, q, dq
+
+
+def _messages(path: Path, topic: str) -> list[tuple[int, bytes, object]]:
+    """(log time [ns], raw CDR bytes, message) of every message on `topic`."""
+    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
+        conns = [c for c in reader.connections if c.topic == topic]
+        return [
+            (t, bytes(raw), reader.deserialize(raw, c.msgtype))
+            for c, t, raw in reader.messages(connections=conns)
+        ]
+
+
+def _topics(path: Path) -> list[str]:
+    with AnyReader([path]) as reader:
+        return sorted(reader.topics)
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
+def test_joint_states_round_trip(tmp_path: Path, storage: str) -> None:
+    path = tmp_path / "run"
+    stamps, q, dq = _write(path, seed=1, storage=storage)
+    rec = load_recording([path])
+    assert len(rec) == 50 * 10 == len(stamps)
+    assert rec.names == NAMES
+    np.testing.assert_array_equal(rec.positions, q)
+    np.testing.assert_array_equal(rec.stamps, stamps)
+    assert rec.duration_s == pytest.approx(9.98, abs=1e-12)
+    msgs = _messages(path, JOINT_STATES_TOPIC)
+    assert [t for t, _, _ in msgs] == stamps.tolist()
+    first = msgs[0][2]
+    assert first.header.frame_id == ""
+    assert first.header.stamp.sec * 1_000_000_000 + first.header.stamp.nanosec == stamps[0]
+    assert list(first.name) == list(NAMES)
+    np.testing.assert_array_equal(np.stack([m.velocity for _, _, m in msgs]), dq)
+    assert all(m.effort.size == 0 for _, _, m in msgs)
+    assert _topics(path) == [JOINT_STATES_TOPIC]  # master topics only on first use
+    assert (path / f"run.{'db3' if storage == 'sqlite3' else 'mcap'}").is_file()
+
+
+def test_effort_is_written(tmp_path: Path) -> None:
+    effort = np.linspace(-5.0, 5.0, len(NAMES))
+    with BagWriter(tmp_path / "run", NAMES) as bag:
+        bag.write_joint_state(T0_NS, np.zeros(len(NAMES)), effort=effort)
+    ((_, _, msg),) = _messages(tmp_path / "run", JOINT_STATES_TOPIC)
+    np.testing.assert_array_equal(msg.effort, effort)
+    assert msg.velocity.size == 0
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
+def test_same_inputs_give_identical_bytes(tmp_path: Path, storage: str) -> None:
+    a, b = tmp_path / "a" / "run", tmp_path / "b" / "run"
+    _write(a, seed=7, storage=storage)
+    _write(b, seed=7, storage=storage)
+    raw_a = [(t, raw) for t, raw, _ in _messages(a, JOINT_STATES_TOPIC)]
+    raw_b = [(t, raw) for t, raw, _ in _messages(b, JOINT_STATES_TOPIC)]
+    assert len(raw_a) == 500
+    assert raw_a == raw_b
+    for f in sorted(a.iterdir()):  # the whole bag, not only the messages
+        assert f.read_bytes() == (b / f.name).read_bytes(), f.name
+    _write(tmp_path / "c" / "run", seed=8, storage=storage)
+    assert [raw for _, raw, _ in _messages(tmp_path / "c" / "run", JOINT_STATES_TOPIC)] != [
+        raw for _, raw in raw_a
+    ]
+
+
+def test_master_topics_round_trip(tmp_path: Path) -> None:
+    rng = np.random.default_rng(3)
+    n = 40
+    T = np.tile(np.eye(4), (n, 1, 1))
+    T[:, :3, :3] = Rotation.random(n, random_state=4).as_matrix()
+    T[:, :3, 3] = rng.uniform(-0.08, 0.08, (n, 3))
+    buttons = rng.integers(0, 2, (n, 2)).astype(bool)
+    stamps = T0_NS + DT_NS * np.arange(n)
+    with BagWriter(tmp_path / "run", NAMES) as bag:
+        for t, Tk, (coupled, gripper) in zip(stamps, T, buttons, strict=True):
+            bag.write_joint_state(int(t), np.zeros(len(NAMES)))
+            bag.write_master(int(t), Tk, coupled, gripper)
+    path = tmp_path / "run"
+    assert _topics(path) == sorted([JOINT_STATES_TOPIC, MASTER_POSE_TOPIC, MASTER_BUTTONS_TOPIC])
+    poses = _messages(path, MASTER_POSE_TOPIC)
+    joys = _messages(path, MASTER_BUTTONS_TOPIC)
+    assert [t for t, _, _ in poses] == [t for t, _, _ in joys] == stamps.tolist()
+    for (_, _, pose), Tk in zip(poses, T, strict=True):
+        assert pose.header.frame_id == MASTER_FRAME
+        o, p = pose.pose.orientation, pose.pose.position
+        R = Rotation.from_quat([o.x, o.y, o.z, o.w]).as_matrix()
+        np.testing.assert_allclose(R, Tk[:3, :3], rtol=0, atol=1e-12)
+        np.testing.assert_allclose([p.x, p.y, p.z], Tk[:3, 3], rtol=0, atol=1e-12)
+    got = np.stack([joy.buttons for _, _, joy in joys])
+    assert got.dtype == np.int32
+    np.testing.assert_array_equal(got, buttons.astype(np.int32))
+    assert all(joy.axes.size == 0 for _, _, joy in joys)
+
+
+def test_master_batch_equals_single_samples(tmp_path: Path) -> None:
+    n = 25
+    T = np.tile(np.eye(4), (n, 1, 1))
+    T[:, :3, :3] = Rotation.random(n, random_state=9).as_matrix()
+    T[:, :3, 3] = np.random.default_rng(9).uniform(-0.08, 0.08, (n, 3))
+    stamps = T0_NS + 1_000_000 * np.arange(n)
+    coupled, gripper = np.arange(n) % 2 == 0, np.arange(n) % 3 == 0
+    with BagWriter(tmp_path / "one" / "run", NAMES) as bag:
+        for k in range(n):
+            bag.write_master(int(stamps[k]), T[k], bool(coupled[k]), bool(gripper[k]))
+    with BagWriter(tmp_path / "many" / "run", NAMES) as bag:
+        bag.write_master_many(stamps[:10], T[:10], coupled[:10], gripper[:10])
+        bag.write_master_many(stamps[10:], T[10:], coupled[10:], gripper[10:])
+    for topic in (MASTER_POSE_TOPIC, MASTER_BUTTONS_TOPIC):
+        one = [(t, raw) for t, raw, _ in _messages(tmp_path / "one" / "run", topic)]
+        many = [(t, raw) for t, raw, _ in _messages(tmp_path / "many" / "run", topic)]
+        assert len(one) == n
+        assert one == many
+
+
+@pytest.mark.parametrize("error", [RuntimeError, KeyboardInterrupt])
+def test_interrupted_recording_is_kept(tmp_path: Path, error: type[BaseException]) -> None:
+    path = tmp_path / "run"
+    stamps, q, _ = _stream(seed=5)
+    with pytest.raises(error), BagWriter(path, NAMES) as bag:
+        for k in range(123):
+            bag.write_joint_state(int(stamps[k]), q[k])
+        bag.write_master(int(stamps[0]), np.eye(4), True, False)
+        assert not path.exists()  # only the hidden temporary folder, until closed
+        raise error("operator stopped the recording")
+    assert bag.closed
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    rec = load_recording([path])
+    assert len(rec) == 123
+    np.testing.assert_array_equal(rec.positions, q[:123])
+    np.testing.assert_array_equal(rec.stamps, stamps[:123])
+    assert len(_messages(path, MASTER_BUTTONS_TOPIC)) == 1
+
+
+def test_existing_bag_is_replaced_on_close(tmp_path: Path) -> None:
+    path = tmp_path / "run"
+    _write(path, seed=1)
+    with BagWriter(path, NAMES) as bag:
+        bag.write_joint_state(T0_NS, np.full(len(NAMES), 0.5))
+        assert len(load_recording([path])) == 500  # the old bag stays until closed
+    rec = load_recording([path])
+    assert len(rec) == 1
+    np.testing.assert_array_equal(rec.positions, np.full((1, len(NAMES)), 0.5))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_close_is_idempotent_and_final(tmp_path: Path) -> None:
+    bag = BagWriter(tmp_path / "run", NAMES)
+    bag.write_joint_state(T0_NS, np.ones(len(NAMES)))
+    bag.close()
+    bag.close()
+    with pytest.raises(ItcmError, match="closed"):
+        bag.write_joint_state(T0_NS + DT_NS, np.ones(len(NAMES)))
+    assert len(load_recording([tmp_path / "run"])) == 1
+
+
+def test_bad_arguments_are_clear_errors(tmp_path: Path) -> None:
+    with pytest.raises(InvalidSetting, match="storage"):
+        BagWriter(tmp_path / "a", NAMES, storage="rosbag1")
+    with pytest.raises(InvalidSetting, match="unique"):
+        BagWriter(tmp_path / "b", ["x", "x"])
+    with BagWriter(tmp_path / "run", NAMES) as bag:
+        with pytest.raises(InvalidSetting, match=r"\(10,\)"):
+            bag.write_joint_state(T0_NS, np.zeros(3))
+        q = np.zeros(len(NAMES))
+        q[3] = np.nan
+        with pytest.raises(InvalidSetting, match=f"{NAMES[3]} at stamp {T0_NS} ns is nan"):
+            bag.write_joint_state(T0_NS, q)
+        with pytest.raises(InvalidSetting, match="stamp_ns"):
+            bag.write_joint_state(-1, np.zeros(len(NAMES)))
+        with pytest.raises(InvalidSetting, match="stamp_ns"):
+            bag.write_joint_state(1.5, np.zeros(len(NAMES)))
+        with pytest.raises(InvalidSetting, match="velocity"):
+            bag.write_joint_state(T0_NS, np.zeros(len(NAMES)), velocity=np.zeros(2))
+        sheared = np.eye(4)
+        sheared[0, 1] = 0.1
+        with pytest.raises(InvalidSetting, match=f"at stamp {T0_NS} ns is not a finite rigid"):
+            bag.write_master(T0_NS, sheared, True, True)
+        with pytest.raises(InvalidSetting, match="not a finite rigid pose"):
+            bag.write_master(T0_NS, np.diag([1.0, 1.0, -1.0, 1.0]), True, True)
+        poses = np.tile(np.eye(4), (3, 1, 1))
+        poses[2, 0, 3] = np.nan
+        stamps = [T0_NS, T0_NS + 1, T0_NS + 2]
+        with pytest.raises(InvalidSetting, match=f"at stamp {T0_NS + 2} ns is not a finite rigid"):
+            bag.write_master_many(stamps, poses, [True] * 3, [False] * 3)
+        with pytest.raises(InvalidSetting, match=r"\(3, 4, 4\) poses and \(3,\) buttons"):
+            bag.write_master_many(stamps, poses[:2], [True] * 3, [False] * 3)
+    assert _topics(tmp_path / "run") == [JOINT_STATES_TOPIC]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]

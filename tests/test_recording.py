@@ -1,0 +1,317 @@
+"""load_recording: ROS 1, ROS 2 and npz inputs, concatenation, re-indexing, clear errors."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.rosbag1 import Writer as Ros1Writer
+from rosbags.rosbag2 import Writer as Ros2Writer
+from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys.store import Typestore
+
+from itcm.bags import BagWriter
+from itcm.errors import InvalidRecording, InvalidSetting, UnknownName
+from itcm.recording import NPZ_RATE_HZ, Recording, load_recording, save_npz
+from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT
+
+NAMES = (LIFT_JOINT, *ARM_JOINTS, *HEAD_JOINTS)
+T0_NS = 1_700_000_000_000_000_000
+DT_NS = 20_000_000  # 50 Hz
+JS = "sensor_msgs/msg/JointState"
+
+
+def _random(seed: int, n: int, j: int = len(NAMES)) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return T0_NS + DT_NS * np.arange(n, dtype=np.int64), rng.uniform(-2.0, 2.0, (n, j))
+
+
+def _bag(path: Path, stamps: np.ndarray, q: np.ndarray, names: Sequence[str] = NAMES) -> Path:
+    with BagWriter(path, names) as bag:
+        for t, qk in zip(stamps, q, strict=True):
+            bag.write_joint_state(int(t), qk)
+    return path
+
+
+def _joint_state(
+    ts: Typestore, header_ns: int, names: Sequence[str], q: np.ndarray, ros1: bool = False
+) -> object:
+    sec, nanosec = divmod(header_ns, 1_000_000_000)
+    stamp = ts.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
+    header = {"seq": 0} if ros1 else {}
+    return ts.types[JS](
+        header=ts.types["std_msgs/msg/Header"](stamp=stamp, frame_id="", **header),
+        name=list(names),
+        position=np.asarray(q, dtype=np.float64),
+        velocity=np.zeros(0),
+        effort=np.zeros(0),
+    )
+
+
+def _raw_ros2(
+    path: Path,
+    msgs: Sequence[tuple[int, int, Sequence[str], np.ndarray]],
+    topic: str = "/joint_states",
+) -> Path:
+    """A ROS 2 bag of (log time, header stamp, names, positions) messages, any layout."""
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    with Ros2Writer(path, version=9) as writer:
+        conn = writer.add_connection(topic, JS, typestore=ts)
+        for log_ns, header_ns, names, q in msgs:
+            writer.write(conn, log_ns, ts.serialize_cdr(_joint_state(ts, header_ns, names, q), JS))
+    return path
+
+
+def test_ros1_bag_reads_the_same(tmp_path: Path) -> None:
+    stamps, q = _random(1, 300)
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    path = tmp_path / "run.bag"
+    with Ros1Writer(path) as writer:
+        conn = writer.add_connection("/joint_states", JS, typestore=ts)
+        other = writer.add_connection("/chatter", "std_msgs/msg/String", typestore=ts)
+        for t, qk in zip(stamps, q, strict=True):
+            writer.write(
+                conn, int(t), ts.serialize_ros1(_joint_state(ts, int(t), NAMES, qk, ros1=True), JS)
+            )
+        chat = ts.types["std_msgs/msg/String"](data="not a joint state")
+        writer.write(other, int(stamps[0]), ts.serialize_ros1(chat, "std_msgs/msg/String"))
+    rec = load_recording([path])
+    assert rec.names == NAMES
+    assert rec.sources == (str(path),)
+    np.testing.assert_array_equal(rec.positions, q)
+    np.testing.assert_array_equal(rec.stamps, stamps)
+    ros2 = load_recording([_bag(tmp_path / "run2", stamps, q)])
+    np.testing.assert_array_equal(ros2.positions, rec.positions)
+    np.testing.assert_array_equal(ros2.stamps, rec.stamps)
+
+
+def test_npz_round_trip(tmp_path: Path) -> None:
+    stamps, q = _random(2, 250)
+    rec = load_recording([_bag(tmp_path / "run", stamps, q)])
+    save_npz(rec, tmp_path / "run.npz")
+    back = load_recording([tmp_path / "run.npz"])
+    assert back.names == rec.names
+    np.testing.assert_array_equal(back.positions, rec.positions)
+    np.testing.assert_array_equal(back.stamps, rec.stamps)
+    assert back.stamps.dtype == np.int64
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run", "run.npz"]
+    with pytest.raises(InvalidSetting, match=r"\.npz"):
+        save_npz(rec, tmp_path / "run.txt")
+
+
+def test_npz_without_stamps_is_50_hz(tmp_path: Path) -> None:
+    _, q = _random(3, 100)
+    np.savez(tmp_path / "q.npz", names=np.array(NAMES), positions=q)
+    rec = load_recording([tmp_path / "q.npz"])
+    assert NPZ_RATE_HZ == 50.0
+    np.testing.assert_array_equal(rec.stamps, np.arange(100) * 20_000_000)
+    assert rec.duration_s == pytest.approx(99 / 50)
+    np.testing.assert_array_equal(rec.positions, q)
+
+
+def test_two_bags_read_as_one(tmp_path: Path) -> None:
+    s1, q1 = _random(4, 120)
+    s2, q2 = _random(5, 80)
+    s2 = s2 + 3_600 * 1_000_000_000
+    a = _bag(tmp_path / "a", s1, q1)
+    # the second bag lists its joints in another order, and has no head joints
+    order = [7, 0, 3, 1, 2, 4, 5, 6]
+    names_b = [NAMES[i] for i in order]
+    b = _bag(tmp_path / "b", s2, q2[:, order], names_b)
+    rec = load_recording([a, b])
+    assert len(rec) == 120 + 80
+    assert rec.sources == (str(a), str(b))
+    assert rec.names == NAMES[:8]  # joints common to both, in the first file's order
+    np.testing.assert_array_equal(rec.positions, np.concatenate([q1[:, :8], q2[:, :8]]))
+    np.testing.assert_array_equal(rec.stamps, np.concatenate([s1, s2]))
+    np.testing.assert_array_equal(rec.arm(), np.concatenate([q1[:, 1:8], q2[:, 1:8]]))
+    backwards = load_recording([b, a])
+    assert backwards.names == tuple(names_b)
+    np.testing.assert_array_equal(backwards.stamps, np.concatenate([s2, s1]))
+
+
+def test_messages_are_reindexed_by_name(tmp_path: Path) -> None:
+    """Random name orders per message, against a plain per-message loop."""
+    rng = np.random.default_rng(6)
+    n = 60
+    msgs, expected = [], np.empty((n, len(NAMES)))
+    for k in range(n):
+        perm = rng.permutation(len(NAMES)) if k else np.arange(len(NAMES))
+        names = [NAMES[i] for i in perm] + (["extra_joint"] if k % 3 else [])
+        q = rng.normal(size=len(names))
+        msgs.append((T0_NS + k * DT_NS, T0_NS + k * DT_NS, names, q))
+        for name, value in zip(names, q, strict=True):
+            if name in NAMES:
+                expected[k, NAMES.index(name)] = value
+    rec = load_recording([_raw_ros2(tmp_path / "run", msgs)])
+    assert rec.names == NAMES
+    np.testing.assert_array_equal(rec.positions, expected)
+
+
+def test_zero_header_stamp_falls_back_to_log_time(tmp_path: Path) -> None:
+    q = np.zeros(len(NAMES))
+    msgs = [(T0_NS, T0_NS + 5, NAMES, q), (T0_NS + DT_NS, 0, NAMES, q)]
+    rec = load_recording([_raw_ros2(tmp_path / "run", msgs)])
+    np.testing.assert_array_equal(rec.stamps, [T0_NS + 5, T0_NS + DT_NS])
+
+
+def test_recording_accessors(tmp_path: Path) -> None:
+    stamps, q = _random(7, 50)
+    path = _bag(tmp_path / "run", stamps, q)
+    rec = load_recording(path)  # a single path is accepted too
+    np.testing.assert_array_equal(rec.arm(), q[:, 1:8])
+    np.testing.assert_array_equal(rec.lift(), q[:, 0])
+    np.testing.assert_array_equal(rec.joint("head_2_joint"), q[:, 9])
+    assert len(rec) == 50
+    assert rec.duration_s == pytest.approx(49 * 0.02)
+    for a in (rec.positions, rec.stamps, rec.joint("arm_3_joint")):
+        assert not a.flags.writeable
+    with pytest.raises(UnknownName, match=r"no joint 'arm_8_joint'.*'arm_7_joint'"):
+        rec.joint("arm_8_joint")
+    no_arm = Recording(
+        names=("a", "arm_2_joint"), positions=q[:, :2], stamps=stamps, sources=("x.npz",)
+    )
+    with pytest.raises(InvalidRecording, match=r"x\.npz.*arm_1_joint.*arm_3_joint"):
+        no_arm.arm()
+    with pytest.raises(InvalidRecording, match=r"x\.npz.*torso_lift_joint"):
+        no_arm.lift()
+
+
+def test_recording_does_not_share_memory(tmp_path: Path) -> None:
+    stamps, q = _random(8, 10)
+    rec = Recording(names=NAMES, positions=q, stamps=stamps)
+    q[0, 0] = 99.0
+    stamps[0] = 0
+    assert rec.positions[0, 0] != 99.0
+    assert rec.stamps[0] == T0_NS
+    assert not np.shares_memory(rec.arm(), rec.positions)
+
+
+# Bad inputs: each raises InvalidRecording naming the file and what is wrong.
+
+
+def test_missing_path(tmp_path: Path) -> None:
+    with pytest.raises(InvalidRecording, match=r"nowhere\.bag: recording not found"):
+        load_recording([tmp_path / "nowhere.bag"])
+    with pytest.raises(InvalidRecording, match="no recording"):
+        load_recording([])
+
+
+def test_truncated_db3(tmp_path: Path) -> None:
+    stamps, q = _random(9, 500)
+    path = _bag(tmp_path / "run", stamps, q)
+    db = path / "run.db3"
+    db.write_bytes(db.read_bytes()[: db.stat().st_size // 2])
+    with pytest.raises(InvalidRecording, match=r"run: not a readable ROS 2 bag.*malformed"):
+        load_recording([path])
+
+
+def test_truncated_ros1_bag(tmp_path: Path) -> None:
+    stamps, q = _random(10, 500)
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    path = tmp_path / "run.bag"
+    with Ros1Writer(path) as writer:
+        conn = writer.add_connection("/joint_states", JS, typestore=ts)
+        for t, qk in zip(stamps, q, strict=True):
+            writer.write(
+                conn, int(t), ts.serialize_ros1(_joint_state(ts, int(t), NAMES, qk, ros1=True), JS)
+            )
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(InvalidRecording, match=r"run\.bag: not a readable ROS 1 bag.*reindex"):
+        load_recording([path])
+    path.write_bytes(b"not a bag")
+    with pytest.raises(InvalidRecording, match=r"run\.bag: not a readable ROS 1 bag.*magic"):
+        load_recording([path])
+
+
+@pytest.mark.parametrize(
+    ("text", "what"),
+    [(":: [garbage", "YAML"), ("other: 1\n", "rosbag2_bagfile_information"), (b"\xff\xfe", "utf")],
+)
+def test_garbage_metadata(tmp_path: Path, text: str | bytes, what: str) -> None:
+    path = _bag(tmp_path / "run", *_random(11, 5))
+    meta = path / "metadata.yaml"
+    meta.write_bytes(text if isinstance(text, bytes) else text.encode())
+    with pytest.raises(InvalidRecording, match=rf"run: not a readable ROS 2 bag.*{what}"):
+        load_recording([path])
+
+
+def test_missing_metadata_and_unknown_files(tmp_path: Path) -> None:
+    path = _bag(tmp_path / "run", *_random(12, 5))
+    (path / "metadata.yaml").unlink()
+    with pytest.raises(InvalidRecording, match=r"run: a folder without metadata\.yaml"):
+        load_recording([path])
+    (tmp_path / "q.csv").write_text("1,2\n")
+    with pytest.raises(InvalidRecording, match=r"q\.csv: not a recording"):
+        load_recording([tmp_path / "q.csv"])
+    (tmp_path / "bad.npz").write_bytes(b"PK garbage")
+    with pytest.raises(InvalidRecording, match=r"bad\.npz: not a readable \.npz"):
+        load_recording([tmp_path / "bad.npz"])
+
+
+def test_bag_without_the_topic_lists_its_topics(tmp_path: Path) -> None:
+    q = np.zeros(len(NAMES))
+    path = _raw_ros2(tmp_path / "run", [(T0_NS, T0_NS, NAMES, q)], topic="/robot/joint_states")
+    with pytest.raises(
+        InvalidRecording,
+        match=r"run: no topic '/joint_states'; the bag has \['/robot/joint_states \(sensor_msgs",
+    ):
+        load_recording([path])
+    assert len(load_recording([path], topic="/robot/joint_states")) == 1
+
+
+def test_recording_without_arm_joints(tmp_path: Path) -> None:
+    names = [n for n in NAMES if n not in ("arm_2_joint", "arm_5_joint")]
+    good = _bag(tmp_path / "good", *_random(13, 5))
+    bad = _bag(tmp_path / "bad", *_random(13, 5, len(names)), names=names)
+    with pytest.raises(
+        InvalidRecording, match=r"bad: .*lacks the arm joints \['arm_2_joint', 'arm_5_joint'\]"
+    ):
+        load_recording([good, bad])
+    np.savez(tmp_path / "bad.npz", names=np.array(names), positions=np.zeros((3, len(names))))
+    with pytest.raises(InvalidRecording, match=r"bad\.npz: .*lacks the arm joints"):
+        load_recording([tmp_path / "bad.npz"])
+
+
+def test_message_lacking_a_joint(tmp_path: Path) -> None:
+    q = np.zeros(len(NAMES))
+    msgs = [(T0_NS + k * DT_NS, T0_NS + k * DT_NS, NAMES, q) for k in range(10)]
+    msgs[7] = (msgs[7][0], msgs[7][1], NAMES[:-1], q[:-1])
+    path = _raw_ros2(tmp_path / "run", msgs)
+    with pytest.raises(
+        InvalidRecording,
+        match=r"run: the message at t = 0\.140 s .* lacks the joints \['head_2_joint'\]",
+    ):
+        load_recording([path])
+
+
+def test_non_finite_values(tmp_path: Path) -> None:
+    stamps, q = _random(14, 30)
+    q[17, 4] = np.inf
+    q[20, 2] = np.nan
+    msgs = [(int(t), int(t), NAMES, qk) for t, qk in zip(stamps, q, strict=True)]
+    path = _raw_ros2(tmp_path / "run", msgs)
+    with pytest.raises(
+        InvalidRecording,
+        match=rf"run: arm_4_joint is inf at t = 0\.340 s \(stamp {stamps[17]} ns\), sample 17 \(2 ",
+    ):
+        load_recording([path])
+    q[17, 4] = 0.0
+    np.savez(tmp_path / "q.npz", names=np.array(NAMES), positions=q)
+    with pytest.raises(InvalidRecording, match=r"q\.npz: arm_2_joint is nan at t = 0\.400 s"):
+        load_recording([tmp_path / "q.npz"])
+
+
+def test_empty_recordings(tmp_path: Path) -> None:
+    path = _raw_ros2(tmp_path / "run", [])
+    with pytest.raises(
+        InvalidRecording, match=r"run: the recording is empty \(no messages on /joint_states\)"
+    ):
+        load_recording([path])
+    np.savez(tmp_path / "e.npz", names=np.array(NAMES), positions=np.zeros((0, len(NAMES))))
+    with pytest.raises(InvalidRecording, match=r"e\.npz: the recording is empty"):
+        load_recording([tmp_path / "e.npz"])
+    with pytest.raises(InvalidRecording, match="empty"):
+        Recording(names=NAMES, positions=np.zeros((0, len(NAMES))), stamps=np.zeros(0, np.int64))
