@@ -139,7 +139,7 @@ def cell_offsets(grid: Grid, cells: np.ndarray, T: np.ndarray) -> tuple[np.ndarr
 
 
 def cell_closeness(grid: Grid, cells: np.ndarray, T: np.ndarray) -> np.ndarray:
-    """Closeness (N,) in [0, 1] of poses T (N, 4, 4) to the centres of their cells.
+    """Closeness (N,) in [0, 1] of poses T (N, 4, 4) to the centres of their cells (N, 6).
 
     `(1 − d_t)(1 − d_r)` with the translational distance d_t normalised by the
     cell's half-diagonal √3·step/2 and the rotational distance d_r (geodesic
@@ -150,7 +150,11 @@ def cell_closeness(grid: Grid, cells: np.ndarray, T: np.ndarray) -> np.ndarray:
     the cell), so the product is taken of the closenesses, where a sample must
     be near in both to win.
     """
-    dp, angle = cell_offsets(grid, cells, T)
+    return closeness_from_offsets(grid, *cell_offsets(grid, cells, T))
+
+
+def closeness_from_offsets(grid: Grid, dp: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """`cell_closeness` from the offsets (N, 3) [m] and angles (N,) of `cell_offsets`."""
     d_t = np.minimum(np.linalg.norm(dp, axis=1) / (math.sqrt(3) * grid.step / 2), 1.0)
     d_r = np.minimum(angle / (math.sqrt(3) * grid.rot_step / 2), 1.0)
     return (1.0 - d_t) * (1.0 - d_r)
@@ -300,8 +304,8 @@ def build_map(
     T_tcp_base = rigid_inverse(T_band)
 
     cells = grid.cells(T_tcp_base)
-    closeness = cell_closeness(grid, cells, T_tcp_base)
-    kept = select_nearest(Grid.keys(cells), closeness)
+    dp, angle = cell_offsets(grid, cells, T_tcp_base)
+    kept = select_nearest(Grid.keys(cells), closeness_from_offsets(grid, dp, angle))
     q_kept, lift_kept = q_band[kept], lift_band[kept]
     T_kept, cells_kept = T_tcp_base[kept], cells[kept]
 
@@ -314,7 +318,6 @@ def build_map(
     visib = visibility(p_tcp_sh, p_cam_sh, view_cone(kinematics, settings))
     manip_n, visib_n = minmax(w_c), minmax(visib)
 
-    dp, angle = cell_offsets(grid, cells_kept, T_kept)
     meta = MapMeta(
         reference_height=settings.reference_height,
         lift=float(np.median(lift_band)),
@@ -324,8 +327,8 @@ def build_map(
         n_kept=int(in_band.sum()),
         kind="itcm",
         settings=settings.as_dict(),
-        centre_error=tuple(float(e) for e in np.abs(dp).mean(axis=0)),
-        centre_angle=float(angle.mean()),
+        centre_error=tuple(float(e) for e in np.abs(dp[kept]).mean(axis=0)),
+        centre_angle=float(angle[kept].mean()),
     )
     return ItcmMap(
         grid=grid,
