@@ -1,0 +1,482 @@
+"""The task-specific map (TS-ITCM): the map moved to every TCP pose of a task, merged.
+
+For each task pose `T_task_tcp` (level, on the grid: see `itcm.task`) every map cell's
+centre `T_tcp_base` becomes the base pose `T_task_base = T_task_tcp · T_tcp_base`, which
+is re-discretised onto task-frame cells; when several map cells land on one task cell
+the highest score is kept. Only feasible base poses are kept:
+
+- rotation about the vertical only: with a level TCP the base's roll and pitch in the
+  task frame are those of the map cell, so the cell's roll and pitch bins must be 0;
+- base on the floor within the lift's margin: the map was built with the lift at
+  `meta.lift`. A base cell whose centre lies δ above the floor (z = δ in the task frame)
+  is realised by putting the base on the floor and raising the lift by δ — the arm and
+  the TCP ride on the lift — so the task cell's lift is ``meta.lift + δ`` (δ < 0: lower
+  it), kept iff it lies within `lift_limits`.
+
+A task-frame base cell is four integers (ix, iy, iyaw, ilift): position (ix·step,
+iy·step) [m], yaw iyaw·rot_step [rad] (iyaw in 0..rot_bins-1) and lift
+``lift_origin + ilift·step`` [m], where ``lift_origin = meta.lift + task z_origin + map
+z_origin`` (the TCP layers of the task and the base layers of the map add up in z, so
+ilift = task TCP layer + map layer; a map whose layer 0 is centred on its base, z_origin
+= -reference_height in the TCP frame, merged with a task at that height gives ilift 0 at
+lift = meta.lift).
+
+The merge, with ∩ keeping the common cells with the lower score and ∪ all cells with
+the higher score:
+
+- (7) per position and orientation: grasp ∩ pre-grasp;
+- (8) per position: ∪ over its orientations;
+- (9) the task: ∩ over its positions.
+
+Set operations work on sorted int64 keys of the cells (`task_keys`), never on cells one
+by one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from itcm.errors import GridMismatch, InvalidSetting, NoFeasibleBase
+from itcm.map import ItcmMap
+from itcm.task import Task, wrap_angle
+
+LIFT_LIMITS: tuple[float, float] = (0.0, 0.35)
+"""TIAGo's `torso_lift_joint` range [m] (`TiagoKinematics.lift_limits`)."""
+
+_BITS = 15
+_OFFSET = 1 << (_BITS - 1)
+_MASK = (1 << _BITS) - 1
+_WEIGHTS = np.array([1 << (3 * _BITS), 1 << (2 * _BITS), 1 << _BITS, 1], np.int64)
+_TOL = 1e-9
+
+
+def task_keys(cells: np.ndarray) -> np.ndarray:
+    """One int64 per task cell (N,) from cells (N, 4) = (ix, iy, iyaw, ilift).
+
+    The key is linear in each index (``Σ (c_i + 2¹⁴)·2^(15·(3-i))``) and orders the cells
+    lexicographically, so adding a constant to a column adds a constant to every key
+    and keeps a sorted key array sorted.
+    """
+    cells = np.asarray(cells, np.int64).reshape(-1, 4)
+    if np.any(np.abs(cells) >= _OFFSET):
+        raise InvalidSetting(
+            f"task cell index beyond ±{_OFFSET - 1}: the task spans too many cells"
+        )
+    return (cells + _OFFSET) @ _WEIGHTS
+
+
+def task_unkeys(keys: np.ndarray) -> np.ndarray:
+    """Inverse of `task_keys`: cells (N, 4) int64."""
+    keys = np.asarray(keys, np.int64).reshape(-1)
+    return ((keys[:, None] >> (_BITS * np.arange(3, -1, -1))) & _MASK) - _OFFSET
+
+
+def _readonly(a: np.ndarray, dtype: type) -> np.ndarray:
+    a = np.array(a, dtype=dtype, copy=True)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class CellScores:
+    """A set of task-frame base cells with a score each.
+
+    Attributes:
+        keys: (N,) int64 `task_keys` of the cells, strictly increasing.
+        score: (N,) scores in [0, 1].
+    """
+
+    keys: np.ndarray
+    score: np.ndarray
+
+    def __post_init__(self) -> None:
+        keys = _readonly(self.keys, np.int64).reshape(-1)
+        score = _readonly(self.score, np.float64).reshape(-1)
+        if keys.shape != score.shape:
+            raise InvalidSetting(f"{keys.size} keys but {score.size} scores")
+        if np.any(np.diff(keys) <= 0):
+            raise InvalidSetting("cell keys must be strictly increasing (sorted and unique)")
+        object.__setattr__(self, "keys", keys)
+        object.__setattr__(self, "score", score)
+
+    @classmethod
+    def from_cells(cls, cells: np.ndarray, score: np.ndarray) -> CellScores:
+        """Cells (N, 4) with scores (N,), repeated cells merged by keeping the max."""
+        keys = task_keys(cells)
+        return cls(*_max_per_key(keys, np.asarray(score, float)))
+
+    def __len__(self) -> int:
+        return int(self.keys.size)
+
+    @property
+    def cells(self) -> np.ndarray:
+        """(N, 4) int64 cells (ix, iy, iyaw, ilift)."""
+        return task_unkeys(self.keys)
+
+
+def _max_per_key(keys: np.ndarray, score: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted unique keys and the max score of each, from unsorted (N,) keys and scores."""
+    order = np.argsort(keys, kind="stable")
+    k, s = keys[order], score[order]
+    starts = np.flatnonzero(np.concatenate(([True], k[1:] != k[:-1])))
+    if starts.size == k.size:
+        return k, s
+    return k[starts], np.maximum.reduceat(s, starts)
+
+
+def intersect(*parts: CellScores) -> CellScores:
+    """∩: the cells in every part, each with its lowest score (eqs. 7 and 9)."""
+    if not parts:
+        raise InvalidSetting("intersect needs at least one map")
+    acc = parts[0]
+    for p in parts[1:]:
+        keys, ia, ib = np.intersect1d(acc.keys, p.keys, assume_unique=True, return_indices=True)
+        acc = CellScores(keys, np.minimum(acc.score[ia], p.score[ib]))
+    return acc
+
+
+def union(*parts: CellScores) -> CellScores:
+    """∪: the cells in any part, each with its highest score (eq. 8)."""
+    if not parts:
+        raise InvalidSetting("union needs at least one map")
+    if len(parts) == 1:
+        return parts[0]
+    keys = np.concatenate([p.keys for p in parts])
+    score = np.concatenate([p.score for p in parts])
+    return CellScores(*_max_per_key(keys, score))
+
+
+@dataclass(frozen=True)
+class BasePose:
+    """A base pose on the floor: `base_footprint` at (x, y) [m], yaw [rad], with its lift.
+
+    Attributes:
+        x, y: position [m]; yaw: heading of the base's x axis [rad] in [-π, π).
+        lift: `torso_lift_joint` [m] to use there.
+        score: TS-ITCM score in [0, 1].
+    """
+
+    x: float
+    y: float
+    yaw: float
+    lift: float
+    score: float
+
+    def matrix(self) -> np.ndarray:
+        """The pose (4, 4) of `base_footprint`."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        T = np.eye(4)
+        T[:2, :2] = [[c, -s], [s, c]]
+        T[:2, 3] = (self.x, self.y)
+        return T
+
+    def expressed_in(self, T_a_frame: np.ndarray) -> BasePose:
+        """This pose, given in `frame`, expressed in frame a (T_a_frame: (4, 4), on the floor)."""
+        T = np.asarray(T_a_frame, float) @ self.matrix()
+        yaw = float(wrap_angle(math.atan2(T[1, 0], T[0, 0])))
+        return BasePose(float(T[0, 3]), float(T[1, 3]), yaw, self.lift, self.score)
+
+    def as_dict(self) -> dict[str, float]:
+        """Plain numbers for JSON: x, y, lift [m], yaw [rad], yaw_deg [deg], score."""
+        return {
+            "x": self.x,
+            "y": self.y,
+            "yaw": self.yaw,
+            "yaw_deg": math.degrees(self.yaw),
+            "lift": self.lift,
+            "score": self.score,
+        }
+
+
+def check_floor_pose(T: np.ndarray, what: str = "T_world_task") -> np.ndarray:
+    """T (4, 4) as a float copy; raises unless it is a yaw about z with z translation 0."""
+    T = np.asarray(T, float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise InvalidSetting(f"{what} must be a finite 4×4 pose, got shape {T.shape}")
+    R = T[:3, :3]
+    level = abs(R[2, 2] - 1) < _TOL and np.allclose(R.T @ R, np.eye(3), atol=_TOL)
+    if not (level and abs(T[2, 3]) < _TOL and np.allclose(T[3], (0, 0, 0, 1))):
+        raise InvalidSetting(f"{what} must lie on the floor (a yaw about z, z = 0), got\n{T}")
+    return T.copy()
+
+
+@dataclass(frozen=True, eq=False)
+class TaskMap:
+    """The TS-ITCM: feasible base cells of a task in the task frame, with scores.
+
+    Attributes:
+        step: cell size [m] in x, y and lift; rot_step: yaw cell size [rad].
+        lift_origin: lift [m] of ilift = 0.
+        cells: (N, 4) int64 (ix, iy, iyaw, ilift), sorted by `task_keys`.
+        score: (N,) merged score (eq. 9).
+        T_world_task: (4, 4) pose of the task frame in the world.
+        map_cells: number of cells of the ITCM it came from.
+    """
+
+    step: float
+    rot_step: float
+    lift_origin: float
+    cells: np.ndarray
+    score: np.ndarray
+    T_world_task: np.ndarray
+    map_cells: int
+
+    def __post_init__(self) -> None:
+        cells = _readonly(self.cells, np.int64).reshape(-1, 4)
+        if cells.shape[0] == 0 or np.shape(self.score) != (cells.shape[0],):
+            raise InvalidSetting(
+                f"a task map needs N ≥ 1 cells and N scores, got {cells.shape[0]} and "
+                f"{np.shape(self.score)}"
+            )
+        object.__setattr__(self, "cells", cells)
+        object.__setattr__(self, "score", _readonly(self.score, np.float64))
+        object.__setattr__(
+            self, "T_world_task", _readonly(check_floor_pose(self.T_world_task), float)
+        )
+
+    def __len__(self) -> int:
+        return int(self.cells.shape[0])
+
+    @property
+    def x(self) -> np.ndarray:
+        """(N,) base x [m] in the task frame."""
+        return self.cells[:, 0] * self.step
+
+    @property
+    def y(self) -> np.ndarray:
+        """(N,) base y [m] in the task frame."""
+        return self.cells[:, 1] * self.step
+
+    @property
+    def yaw(self) -> np.ndarray:
+        """(N,) base yaw [rad] in the task frame, in [-π, π)."""
+        return wrap_angle(self.cells[:, 2] * self.rot_step)
+
+    @property
+    def lift(self) -> np.ndarray:
+        """(N,) lift [m] of each cell."""
+        return self.lift_origin + self.cells[:, 3] * self.step
+
+    def pose(self, i: int) -> BasePose:
+        """Base pose of cell i in the task frame."""
+        return BasePose(
+            float(self.x[i]),
+            float(self.y[i]),
+            float(self.yaw[i]),
+            float(self.lift[i]),
+            float(self.score[i]),
+        )
+
+    @property
+    def best(self) -> BasePose:
+        """Highest-scoring base pose in the task frame (the first in key order on a tie)."""
+        return self.pose(int(np.argmax(self.score)))
+
+    @property
+    def worst(self) -> BasePose:
+        """Lowest-scoring base pose in the task frame ("ITCM-low")."""
+        return self.pose(int(np.argmin(self.score)))
+
+    @property
+    def best_world(self) -> BasePose:
+        """`best` in the world frame."""
+        return self.best.expressed_in(self.T_world_task)
+
+    @property
+    def worst_world(self) -> BasePose:
+        """`worst` in the world frame."""
+        return self.worst.expressed_in(self.T_world_task)
+
+
+def _indices(T_task_tcp: np.ndarray, task: Task) -> tuple[int, int, int, int]:
+    """(ix, iy, kz, j) of a level grid pose (4, 4) of `task`: cell, TCP layer, yaw bin."""
+    g = task.grid
+    p = T_task_tcp[:3, 3]
+    j = round(math.atan2(T_task_tcp[1, 0], T_task_tcp[0, 0]) / g.rot_step) % g.rot_bins
+    return round(p[0] / g.step), round(p[1] / g.step), round((p[2] - g.z_origin) / g.step), j
+
+
+class _Placer:
+    """The level cells of a map, turned once per TCP yaw bin and shifted per task pose.
+
+    Moving the TCP by whole cells (ix, iy) and layers kz moves every base cell by the
+    same amount, which adds one constant to every key (`task_keys` is linear), so the
+    cells of a yaw bin are turned and sorted once and each pose only adds an offset.
+    Likewise a position's map (eqs. 7–8) depends only on its poses relative to its
+    grasp position, so positions alike up to a shift share one computation.
+    """
+
+    def __init__(self, itcm: ItcmMap, task: Task, lift_limits: tuple[float, float]) -> None:
+        g = itcm.grid
+        same = math.isclose(g.step, task.grid.step) and math.isclose(g.rot_step, task.grid.rot_step)
+        if not same:
+            raise GridMismatch(
+                f"task grid (step {task.grid.step} m, rot_step {task.grid.rot_step} rad) differs "
+                f"from the map's (step {g.step} m, rot_step {g.rot_step} rad)"
+            )
+        lo, hi = lift_limits
+        if not lo <= hi:
+            raise InvalidSetting(f"lift limits must be (low, high) [m], got {lift_limits}")
+        c = itcm.cells
+        level = (c[:, 3] == 0) & (c[:, 4] == 0)
+        self.task = task
+        self.map_cells = len(itcm)
+        self.n_level = int(level.sum())
+        self.step, self.rot_step, self.bins = g.step, g.rot_step, g.rot_bins
+        self.lift_origin = itcm.meta.lift + (task.grid.z_origin + g.z_origin)
+        self.lift_limits = (lo, hi)
+        self._ixy = c[level, :2].astype(float)
+        self._iz = c[level, 2]
+        self._iyaw = c[level, 5]
+        self._score = itcm.score[level]
+        self._turned: dict[int, tuple[CellScores, np.ndarray, np.ndarray]] = {}
+        self._positions: dict[tuple, tuple[CellScores, np.ndarray]] = {}
+
+    def turned(self, j: int) -> tuple[CellScores, np.ndarray, np.ndarray]:
+        """Level cells for a TCP at the origin with yaw bin j: cells, their ilift (N,)
+        before adding the TCP layer, and the (2, 2) box of their min and max (ix, iy)."""
+        if j not in self._turned:
+            a = j * self.rot_step
+            cs, sn = math.cos(a), math.sin(a)
+            ix = np.rint(cs * self._ixy[:, 0] - sn * self._ixy[:, 1]).astype(np.int64)
+            iy = np.rint(sn * self._ixy[:, 0] + cs * self._ixy[:, 1]).astype(np.int64)
+            yaw = (self._iyaw + j) % self.bins
+            keys = task_keys(np.column_stack([ix, iy, yaw, self._iz]))
+            cells = CellScores(*_max_per_key(keys, self._score))
+            ilift = (cells.keys & _MASK) - _OFFSET
+            box = np.zeros((2, 2), np.int64)
+            if ix.size:
+                box = np.array([[ix.min(), iy.min()], [ix.max(), iy.max()]])
+            self._turned[j] = (cells, ilift, box)
+        return self._turned[j]
+
+    def shifted(self, cells: CellScores, box: np.ndarray, ix: int, iy: int) -> CellScores:
+        """`cells` (index box (2, 2)) moved by (ix, iy) cells."""
+        if np.any(np.abs(box + np.array([ix, iy])) >= _OFFSET):
+            raise InvalidSetting(
+                f"task pose at ({ix * self.step}, {iy * self.step}) m lies too far from the "
+                "task origin"
+            )
+        shift = int(task_keys([[ix, iy, 0, 0]])[0] - task_keys([[0, 0, 0, 0]])[0])
+        return CellScores(cells.keys + shift, cells.score)
+
+    def place(self, ix: int, iy: int, kz: int, j: int) -> CellScores:
+        """Feasible task-frame base cells for the TCP at cell (ix, iy), layer kz, yaw bin j."""
+        cells, ilift, box = self.turned(j)
+        lift = self.lift_origin + (ilift + kz) * self.step
+        lo, hi = self.lift_limits
+        ok = (lift >= lo - _TOL) & (lift <= hi + _TOL)
+        shift = int(task_keys([[0, 0, 0, kz]])[0] - task_keys([[0, 0, 0, 0]])[0])
+        if not ok.all():
+            cells = CellScores(cells.keys[ok], cells.score[ok])
+        return self.shifted(CellScores(cells.keys + shift, cells.score), box, ix, iy)
+
+    def position_map(self, i: int) -> CellScores:
+        """Eqs. (7)–(8) for position i: ∪ over orientations of grasp ∩ pre-grasp."""
+        pos = self.task.positions[i]
+        grasps = [_indices(T, self.task) for T in pos.T_task_tcp]
+        ox, oy = grasps[0][:2]
+        pres = [None] * len(grasps)
+        if pos.T_task_pre is not None:
+            pres = [_indices(T, self.task) for T in pos.T_task_pre]
+        relative = tuple(
+            (g[2], g[3], None if p is None else (p[0] - ox, p[1] - oy, p[2], p[3]))
+            for g, p in zip(grasps, pres, strict=True)
+        )
+        if relative not in self._positions:
+            per_orientation = []
+            for k, (kz, j, pre) in enumerate(relative):
+                m = self._nonempty(self.place(0, 0, kz, j), i, k, pos.T_task_tcp, "grasp")
+                if pre is not None:
+                    p = self._nonempty(self.place(*pre), i, k, pos.T_task_pre, "pre-grasp")
+                    m = intersect(m, p)
+                per_orientation.append(m)
+            here = union(*per_orientation)
+            if len(here) == 0:
+                raise NoFeasibleBase(
+                    f"{self.task.kind} task, {_where(self.task, i)}: no orientation has a base "
+                    "cell that reaches both its grasp and its pre-grasp"
+                )
+            xy = task_unkeys(here.keys)[:, :2]
+            self._positions[relative] = (here, np.stack([xy.min(axis=0), xy.max(axis=0)]))
+        here, box = self._positions[relative]
+        return self.shifted(here, box, ox, oy)
+
+    def _nonempty(self, m: CellScores, i: int, k: int, T: np.ndarray, what: str) -> CellScores:
+        if len(m) == 0:
+            T = T[k]
+            yaw = math.degrees(math.atan2(T[1, 0], T[0, 0]))
+            raise NoFeasibleBase(
+                f"{self.task.kind} task, {_where(self.task, i)}, orientation {k} (yaw {yaw:.1f} "
+                f"deg), {what} at {np.round(T[:3, 3], 4).tolist()} m: no feasible base pose (the "
+                f"map has {self.map_cells} cells, {self.n_level} level; none needs a lift within "
+                f"{list(self.lift_limits)} m)"
+            )
+        return m
+
+
+def _where(task: Task, i: int) -> str:
+    p = task.positions[i].target
+    return f"position {i} at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m"
+
+
+def transform_map(
+    itcm: ItcmMap,
+    task: Task,
+    T_task_tcp: np.ndarray,
+    lift_limits: tuple[float, float] = LIFT_LIMITS,
+) -> CellScores:
+    """The feasible task-frame base cells of `itcm` at one level TCP pose (4, 4) on `task.grid`.
+
+    Equals re-discretising ``T_task_tcp · T_tcp_base`` of every map cell centre and
+    keeping the max per task cell (checked against that in the tests).
+    """
+    return _Placer(itcm, task, lift_limits).place(*_indices(np.asarray(T_task_tcp, float), task))
+
+
+def merge_task(
+    itcm: ItcmMap,
+    task: Task,
+    T_world_task: np.ndarray | None = None,
+    lift_limits: tuple[float, float] = LIFT_LIMITS,
+) -> TaskMap:
+    """The TS-ITCM of `task` from the map `itcm` (eqs. 7–9).
+
+    Args:
+        itcm: the ITCM (base poses in the TCP frame).
+        task: TCP poses in the task frame, on the map's grid (`itcm.task.make_task`).
+        T_world_task: (4, 4) pose of the task frame in the world, on the floor;
+            identity by default (the testbed's world frame is the task frame).
+        lift_limits: lift range [m] a base cell may ask for.
+
+    Raises:
+        NoFeasibleBase: a task pose has no feasible base cell, no orientation of a
+            position reaches both its grasp and pre-grasp from one cell, or the
+            positions share no base cell (names the position where it became empty).
+        GridMismatch: the task is not on the map's grid.
+    """
+    T_world_task = check_floor_pose(np.eye(4) if T_world_task is None else T_world_task)
+    placer = _Placer(itcm, task, lift_limits)
+    acc = placer.position_map(0)
+    for i in range(1, len(task.positions)):
+        here = placer.position_map(i)
+        merged = intersect(acc, here)
+        if len(merged) == 0:
+            raise NoFeasibleBase(
+                f"{task.kind} task: no base cell reaches positions 0..{i}; the intersection "
+                f"became empty at {_where(task, i)} (positions 0..{i - 1} share {len(acc)} "
+                f"cells, position {i} has {len(here)})"
+            )
+        acc = merged
+    return TaskMap(
+        step=placer.step,
+        rot_step=placer.rot_step,
+        lift_origin=placer.lift_origin,
+        cells=acc.cells,
+        score=acc.score,
+        T_world_task=T_world_task,
+        map_cells=placer.map_cells,
+    )

@@ -1,0 +1,284 @@
+"""TS-ITCM merge: set laws, the map moved by a task pose, feasibility, eqs. (7)–(9)."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from itcm.errors import GridMismatch, InvalidSetting, NoFeasibleBase
+from itcm.grid import Grid
+from itcm.map import ItcmMap, MapMeta
+from itcm.merge import (
+    CellScores,
+    intersect,
+    merge_task,
+    task_keys,
+    task_unkeys,
+    transform_map,
+    union,
+)
+from itcm.task import TaskSettings, make_task, pose_xy_yaw, task_from_targets
+
+STEP, ROT = 0.05, math.pi / 8
+GRID = Grid(step=STEP, rot_step=ROT, z_origin=-0.41)  # as the builder: layer 0 at the base
+
+
+def _map(cells, score, lift: float = 0.10) -> ItcmMap:
+    cells = np.asarray(cells, np.int64).reshape(-1, 6)
+    score = np.asarray(score, float)
+    return ItcmMap(
+        GRID,
+        cells,
+        score,
+        score,
+        score,
+        GRID.centres(cells),
+        MapMeta(reference_height=0.41, lift=lift),
+    )
+
+
+def _task(points, yaws_deg, pre: int = 0, height: float = 0.41):
+    targets = np.column_stack(
+        [np.asarray(points, float).reshape(-1, 2), np.full(len(points), height)]
+    )
+    yaws = [np.radians(np.atleast_1d(y)) for y in yaws_deg]
+    return task_from_targets(targets, yaws, GRID, height, pre_grasp_steps=pre)
+
+
+def _parts(rng, n: int, size: int = 60) -> list[CellScores]:
+    out = []
+    for _ in range(n):
+        cells = rng.integers(-4, 5, (size, 4))
+        cells[:, 2] %= 16
+        out.append(CellScores.from_cells(cells, rng.random(size)))
+    return out
+
+
+def _as_dict(c: CellScores) -> dict[int, float]:
+    return dict(zip(c.keys.tolist(), c.score.tolist(), strict=True))
+
+
+def _same(a: CellScores, b: CellScores) -> bool:
+    return np.array_equal(a.keys, b.keys) and np.array_equal(a.score, b.score)
+
+
+def test_keys_round_trip_and_are_linear():
+    rng = np.random.default_rng(0)
+    cells = rng.integers(-1000, 1000, (200, 4))
+    np.testing.assert_array_equal(task_unkeys(task_keys(cells)), cells)
+    shift = np.array([7, -3, 0, 2])
+    offset = task_keys([shift])[0] - task_keys([[0, 0, 0, 0]])[0]
+    assert np.all(task_keys(cells + shift) - task_keys(cells) == offset)
+    order = np.lexsort(cells.T[::-1])
+    assert np.all(np.diff(task_keys(cells[order])) >= 0)
+    with pytest.raises(InvalidSetting, match="beyond"):
+        task_keys([[20000, 0, 0, 0]])
+
+
+def test_intersection_keeps_common_cells_with_the_min():
+    a = CellScores.from_cells([[0, 0, 0, 0], [1, 0, 0, 0], [2, 0, 3, 0]], [0.9, 0.2, 0.5])
+    b = CellScores.from_cells([[1, 0, 0, 0], [2, 0, 3, 0], [5, 5, 5, 5]], [0.7, 0.6, 0.1])
+    r = intersect(a, b)
+    np.testing.assert_array_equal(r.cells, [[1, 0, 0, 0], [2, 0, 3, 0]])
+    np.testing.assert_array_equal(r.score, [0.2, 0.5])
+
+
+def test_union_keeps_all_cells_with_the_max():
+    a = CellScores.from_cells([[0, 0, 0, 0], [1, 0, 0, 0]], [0.9, 0.2])
+    b = CellScores.from_cells([[1, 0, 0, 0], [-1, 2, 0, 1]], [0.7, 0.1])
+    r = union(a, b)
+    np.testing.assert_array_equal(r.cells, [[-1, 2, 0, 1], [0, 0, 0, 0], [1, 0, 0, 0]])
+    np.testing.assert_array_equal(r.score, [0.1, 0.9, 0.7])
+
+
+def test_repeated_cells_keep_the_max():
+    c = CellScores.from_cells([[1, 1, 1, 1], [0, 0, 0, 0], [1, 1, 1, 1]], [0.3, 0.5, 0.8])
+    np.testing.assert_array_equal(c.cells, [[0, 0, 0, 0], [1, 1, 1, 1]])
+    np.testing.assert_array_equal(c.score, [0.5, 0.8])
+    with pytest.raises(InvalidSetting, match="increasing"):
+        CellScores(np.array([3, 1]), np.array([0.1, 0.2]))
+
+
+def test_merge_laws_order_and_idempotence():
+    rng = np.random.default_rng(1)
+    parts = _parts(rng, 3)
+    for op in (intersect, union):
+        results = [op(*p) for p in itertools.permutations(parts)]
+        assert all(_same(results[0], r) for r in results[1:])
+        assert _same(op(op(parts[0], parts[1]), parts[2]), op(parts[0], op(parts[1], parts[2])))
+        assert _same(op(parts[0], parts[0]), parts[0])
+        assert _same(op(parts[0]), parts[0])
+    a, b = _as_dict(parts[0]), _as_dict(parts[1])
+    assert _as_dict(intersect(parts[0], parts[1])) == {k: min(a[k], b[k]) for k in a if k in b}
+    expect = {k: max(a.get(k, -1.0), b.get(k, -1.0)) for k in a | b}
+    assert _as_dict(union(parts[0], parts[1])) == expect
+    assert len(intersect(parts[0], parts[1])) < min(len(parts[0]), len(parts[1]))
+
+
+def test_one_cell_moved_by_a_task_pose_is_the_base_pose_by_hand():
+    # base 0.5 m behind and 0.1 m left of the TCP, turned +90°, on the floor
+    itcm = _map([[-10, 2, 0, 0, 0, 4]], [0.7], lift=0.12)
+    task = _task([(0.10, -0.15)], [90.0])  # "left" grasp: approach along +y
+    T_task_tcp = task.positions[0].T_task_tcp[0]
+    r = transform_map(itcm, task, T_task_tcp)
+    np.testing.assert_array_equal(r.cells, [[0, -13, 8, 0]])
+    # by hand: Rz(90°)·(-0.5, 0.1) = (-0.1, -0.5), plus (0.10, -0.15); yaw 90° + 90°
+    T = T_task_tcp @ itcm.centres()[0]
+    np.testing.assert_allclose(T[:3, 3], [0.0, -0.65, 0.0], atol=1e-12)
+    np.testing.assert_allclose(T[:3, :3], pose_xy_yaw(0, 0, math.pi)[:3, :3], atol=1e-12)
+    tm = merge_task(itcm, task)
+    best = tm.best
+    assert (best.x, best.y, best.lift, best.score) == pytest.approx((0.0, -0.65, 0.12, 0.7))
+    assert best.yaw == pytest.approx(-math.pi)
+    np.testing.assert_allclose(best.matrix(), T, atol=1e-12)
+
+
+def _reference_pose_map(itcm, T_task_tcp, lift_limits) -> dict:
+    """Plain loop: move each cell centre by T_task_tcp, keep level ones in the lift range."""
+    floor = Grid(step=STEP, rot_step=ROT, z_origin=0.0)
+    T = T_task_tcp @ itcm.centres()
+    cells = floor.cells(T)
+    out: dict = {}
+    for c, z, s in zip(cells.tolist(), T[:, 2, 3].tolist(), itcm.score.tolist(), strict=True):
+        lift = itcm.meta.lift + z
+        if c[3] or c[4] or not lift_limits[0] - 1e-9 <= lift <= lift_limits[1] + 1e-9:
+            continue
+        key = (c[0], c[1], c[5], round(lift, 9))
+        out[key] = max(out.get(key, -1.0), s)
+    return out
+
+
+def _as_pose_dict(c: CellScores, lift_origin: float) -> dict:
+    return {
+        (x, y, yaw, round(lift_origin + lift * STEP, 9)): s
+        for (x, y, yaw, lift), s in zip(c.cells.tolist(), c.score.tolist(), strict=True)
+    }
+
+
+def _random_map(rng, lift: float) -> ItcmMap:
+    full = np.stack(
+        np.meshgrid(range(-6, 7), range(-6, 7), range(-3, 4), [0], [0], range(16), indexing="ij"),
+        -1,
+    ).reshape(-1, 6)
+    level = full[rng.random(len(full)) < 0.6]
+    tilted = level[rng.random(len(level)) < 0.2].copy()
+    tilted[:, 3] = rng.choice([1, 8, 15], len(tilted))
+    tilted[:, 4] = rng.choice([-1, 0, 1], len(tilted))
+    cells = np.unique(np.vstack([level, tilted]), axis=0)
+    return _map(cells, rng.random(len(cells)), lift=lift)
+
+
+def test_vectorised_merge_equals_a_plain_loop():
+    rng = np.random.default_rng(7)
+    itcm = _random_map(rng, lift=0.10)
+    limits = (0.0, 0.22)
+    task = _task([(0.0, 0.0), (0.05, -0.10), (-0.05, 0.05)], [[0, 45], [22.5, -90], [0]], pre=1)
+    for pos in task.positions:
+        for T in [*pos.T_task_tcp, *pos.T_task_pre]:
+            got = transform_map(itcm, task, T, limits)
+            assert _as_pose_dict(got, 0.10) == _reference_pose_map(itcm, T, limits)
+    per_position = []
+    for pos in task.positions:
+        here: dict = {}
+        for T, T_pre in zip(pos.T_task_tcp, pos.T_task_pre, strict=True):
+            g = _reference_pose_map(itcm, T, limits)
+            p = _reference_pose_map(itcm, T_pre, limits)
+            for k in g.keys() & p.keys():  # (7) grasp ∩ pre-grasp, min
+                here[k] = max(here.get(k, -1.0), min(g[k], p[k]))  # (8) ∪, max
+        per_position.append(here)
+    expect = per_position[0]
+    for here in per_position[1:]:  # (9) ∩ over positions, min
+        expect = {k: min(expect[k], here[k]) for k in expect.keys() & here.keys()}
+    tm = merge_task(itcm, task, lift_limits=limits)
+    got = {
+        (round(x / STEP), round(y / STEP), c[2], round(lift, 9)): s
+        for x, y, c, lift, s in zip(tm.x, tm.y, tm.cells, tm.lift, tm.score, strict=True)
+    }
+    assert len(expect) > 20
+    assert got == expect
+    # the same task with its positions and orientations in another order
+    shuffled = _task([(-0.05, 0.05), (0.05, -0.10), (0.0, 0.0)], [[0], [-90, 22.5], [45, 0]], pre=1)
+    other = merge_task(itcm, shuffled, lift_limits=limits)
+    np.testing.assert_array_equal(other.cells, tm.cells)
+    np.testing.assert_array_equal(other.score, tm.score)
+
+
+def test_tilted_base_poses_are_dropped():
+    itcm = _map([[-8, 0, 0, 0, 0, 0], [-8, 1, 0, 0, 1, 0], [-8, 2, 0, 8, 0, 0]], [0.5, 0.9, 0.8])
+    r = transform_map(itcm, _task([(0, 0)], [0]), pose_xy_yaw(0, 0, 0, 0.41))
+    np.testing.assert_array_equal(r.cells, [[-8, 0, 0, 0]])
+
+
+def test_lift_margin_sign_and_limits():
+    # map at lift 0.10 m; base layers iz sit iz·5 cm above the floor at the task height
+    itcm = _map([[-8, iz, iz, 0, 0, 0] for iz in (-3, -2, 0, 4, 5, 6)], np.linspace(0.1, 0.6, 6))
+    r = merge_task(itcm, _task([(0, 0)], [0]))
+    np.testing.assert_allclose(np.sort(r.lift), [0.0, 0.10, 0.30, 0.35], atol=1e-12)
+    np.testing.assert_array_equal(np.round(r.y / STEP), [-2, 0, 4, 5])
+    # a task 10 cm above the map's reference height: the base would float 10 cm, so the
+    # lift goes up by 10 cm
+    one = _map([[-8, 0, 0, 0, 0, 0]], [0.5], lift=0.10)
+    up = merge_task(one, _task([(0, 0)], [0], height=0.51))
+    assert up.best.lift == pytest.approx(0.20)
+    down = merge_task(one, _task([(0, 0)], [0], height=0.36))
+    assert down.best.lift == pytest.approx(0.05)
+    with pytest.raises(NoFeasibleBase, match=r"position 0 at \(0.000, 0.000, 0.710\).*grasp"):
+        merge_task(one, _task([(0, 0)], [0], height=0.71))
+
+
+def test_pre_grasp_intersection_and_orientation_union():
+    # base cells 40 and 45 cm behind the TCP (frontal, yaw 0): the pre-grasp 5 cm back
+    # needs the base 5 cm further back, so only the farther cell serves both
+    itcm = _map([[-8, 0, 0, 0, 0, 0], [-9, 0, 0, 0, 0, 0]], [0.9, 0.4])
+    frontal = merge_task(itcm, _task([(0, 0)], [0], pre=1))
+    np.testing.assert_array_equal(frontal.cells, [[-9, 0, 0, 0]])
+    assert frontal.best.score == pytest.approx(0.4)  # min(0.4 at grasp, 0.9 at pre-grasp)
+    both = merge_task(itcm, _task([(0, 0)], [[0, 90]], pre=1))
+    np.testing.assert_array_equal(both.cells, [[-9, 0, 0, 0], [0, -9, 4, 0]])
+
+
+def test_positions_without_a_common_base_name_the_position():
+    itcm = _map([[-8, 0, 0, 0, 0, 0], [-9, 0, 0, 0, 0, 0]], [0.9, 0.4])
+    with pytest.raises(NoFeasibleBase, match=r"position 1 at \(1\.000, 0\.000, 0\.410\)") as err:
+        merge_task(itcm, _task([(0, 0), (1.0, 0.0)], [0, 0]))
+    assert "positions 0..0 share 2 cells, position 1 has 2" in str(err.value)
+    with pytest.raises(NoFeasibleBase, match=r"position 0.*both its grasp and its pre-grasp"):
+        merge_task(_map([[-8, 0, 0, 0, 0, 0]], [0.5]), _task([(0, 0)], [0], pre=1))
+
+
+def test_paper_task_on_a_synthetic_map():
+    # base poses on a ring 0.45–0.70 m from the TCP, facing it (±45°); score peaks at 0.55 m
+    cells, score = [], []
+    for ix, iy, iyaw in itertools.product(range(-16, 17), range(-16, 17), range(16)):
+        r = math.hypot(ix, iy) * STEP
+        facing = math.atan2(-iy, -ix)
+        off = math.remainder(iyaw * ROT - facing, 2 * math.pi)
+        if 0.45 <= r <= 0.70 and abs(off) <= math.pi / 4 + 1e-9:
+            cells.append([ix, iy, 0, 0, 0, iyaw])
+            score.append(math.exp(-(((r - 0.55) / 0.1) ** 2)) * math.cos(off))
+    itcm = _map(cells, score, lift=0.2)
+    task = make_task(TaskSettings(), itcm.grid)
+    T_world_task = pose_xy_yaw(1.0, 2.0, math.pi / 2)
+    tm = merge_task(itcm, task, T_world_task=T_world_task)
+    assert 0 < len(tm) < len(itcm)
+    best, worst = tm.best, tm.worst
+    assert best.score > worst.score and best.lift == pytest.approx(0.2)
+    # every cell reaches both positions: within the ring of both, for some orientation
+    for x, y in zip(tm.x, tm.y, strict=True):
+        assert min(math.hypot(x, y), math.hypot(x, y + 0.15)) >= 0.45 - 1e-9
+    bw = tm.best_world
+    np.testing.assert_allclose(bw.matrix(), T_world_task @ best.matrix(), atol=1e-12)
+    assert tm.cells.flags.writeable is False
+    with pytest.raises(InvalidSetting, match="floor"):
+        merge_task(itcm, task, T_world_task=pose_xy_yaw(1.0, 2.0, 0.0, z=0.1))
+
+
+def test_task_on_another_grid_is_refused():
+    itcm = _map([[-8, 0, 0, 0, 0, 0]], [0.5])
+    coarse = Grid(step=0.10, rot_step=ROT, z_origin=-0.41)
+    task = make_task(TaskSettings(), coarse)
+    with pytest.raises(GridMismatch, match=r"step 0\.1"):
+        merge_task(itcm, task)
