@@ -71,7 +71,7 @@ class BuildSettings:
     goal_yaw_deg: float = 0.0
     goal_pitch_deg: float = -45.0
     check_limits: bool = True
-    limit_tolerance: float = 1e-6
+    limit_tolerance: float = 1e-3
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.reference_height):

@@ -4,11 +4,14 @@ A cell is six integers `(ix, iy, iz, iroll, ipitch, iyaw)`; its centre is the po
 with position `(ix·step, iy·step, z_origin + iz·step)` and rotation
 `Rz(iyaw·rot_step) · Ry(ipitch·rot_step) · Rx(iroll·rot_step)` (ROS roll-pitch-yaw).
 Roll and yaw wrap (16 bins of π/8 for a full turn); pitch lies in [-π/2, π/2].
+At pitch = ±π/2 roll and yaw turn about one axis (gimbal lock), so such cells are
+made canonical: roll 0, its angle folded into yaw.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,9 +25,15 @@ _MASK = (1 << _BITS) - 1
 
 
 def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
-    """Roll, pitch, yaw (N, 3) [rad] of rotation matrices R (N, 3, 3), R = Rz·Ry·Rx."""
+    """Roll, pitch, yaw (N, 3) [rad] of rotation matrices R (N, 3, 3), R = Rz·Ry·Rx.
+
+    At gimbal lock (pitch = ±π/2) scipy sets the roll to 0 and warns; the grid
+    expects exactly that, so the warning is silenced here.
+    """
     R = np.asarray(R, float).reshape(-1, 3, 3)
-    return Rotation.from_matrix(R).as_euler("ZYX")[:, ::-1]
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Gimbal lock detected")
+        return Rotation.from_matrix(R).as_euler("ZYX")[:, ::-1]
 
 
 def matrix_from_rpy(rpy: np.ndarray) -> np.ndarray:
@@ -76,9 +85,23 @@ class Grid:
         p[:, 2] -= self.z_origin
         ijk = np.rint(p / self.step).astype(np.int64)
         rpy = np.rint(rpy_from_matrix(T[:, :3, :3]) / self.rot_step).astype(np.int64)
-        rpy[:, 0] %= self.rot_bins
-        rpy[:, 2] %= self.rot_bins
-        return np.concatenate([ijk, rpy], axis=1)
+        return self.canonical(np.concatenate([ijk, rpy], axis=1))
+
+    def canonical(self, cells: np.ndarray) -> np.ndarray:
+        """Cells (N, 6) with roll and yaw wrapped and gimbal-lock cells made unique.
+
+        At pitch +π/2, Rz(y)·Ry(π/2)·Rx(r) depends on y − r only; at −π/2 on y + r:
+        the roll bin is folded into the yaw bin and set to 0.
+        """
+        cells = np.array(cells, np.int64).reshape(-1, 6)
+        quarter = self.rot_bins // 4
+        up, down = cells[:, 4] == quarter, cells[:, 4] == -quarter
+        cells[up, 5] -= cells[up, 3]
+        cells[down, 5] += cells[down, 3]
+        cells[up | down, 3] = 0
+        cells[:, 3] %= self.rot_bins
+        cells[:, 5] %= self.rot_bins
+        return cells
 
     def centres(self, cells: np.ndarray) -> np.ndarray:
         """Centre poses (N, 4, 4) of cells (N, 6)."""
