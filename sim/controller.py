@@ -81,7 +81,7 @@ class ControllerSettings:
     lm_damping: float = 1e-3
     use_lift: bool = False
     velocity_scale: float = 1.0
-    limit_margin: float = 0.01
+    limit_margin: float = 0.02
     collision_margin: float = 0.02
     collision_detection: float = 0.10
     posture: tuple[float, ...] = (1.2, -0.6, -1.6, 1.5, -1.2, 0.8, 0.0)
@@ -122,6 +122,11 @@ def ik_model(robot: RobotSettings) -> mujoco.MjModel:
         spec.delete(tendon)
     for actuator in list(spec.actuators):
         spec.delete(actuator)
+    # mink pairs only geoms whose contype/conaffinity let them touch; in the scene the
+    # robot never collides with itself (the controller keeps it apart), here it must.
+    for geom in spec.geoms:
+        if geom.contype:
+            geom.conaffinity = geom.contype
     return spec.compile()
 
 
@@ -139,6 +144,12 @@ class WholeBodyController:
         self._qadr = {n: int(m.joint(n).qposadr[0]) for n in (LIFT_JOINT, *ARM_JOINTS)}
         self._arm = np.array([self._qadr[n] for n in ARM_JOINTS])
         self._lift = self._qadr[LIFT_JOINT]
+        margin = s.limit_margin + 1e-9
+        self._lower = np.full(m.nq, -np.inf)
+        self._upper = np.full(m.nq, np.inf)
+        for name, adr in self._qadr.items():
+            lo, hi = m.joint(name).range
+            self._lower[adr], self._upper[adr] = lo + margin, hi - margin
         self.task = mink.FrameTask(
             frame_name=s.frame,
             frame_type="site",
@@ -170,11 +181,15 @@ class WholeBodyController:
         )
 
     def reset(self, lift: float, q_arm: np.ndarray) -> None:
-        """Start from the measured state: lift [m], arm (7,) [rad]."""
+        """Start from the measured state: lift [m], arm (7,) [rad].
+
+        A joint closer to a limit than `limit_margin` starts from the margin's edge
+        (the servo then pulls it in), so the first QP is feasible.
+        """
         q = self.configuration.q.copy()
         q[self._lift] = lift
         q[self._arm] = q_arm
-        self.configuration.update(q)
+        self.configuration.update(np.clip(q, self._lower, self._upper))
 
     @property
     def q_arm(self) -> np.ndarray:

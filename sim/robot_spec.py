@@ -6,8 +6,8 @@ not `.dae`), `package://` paths are resolved to the installed package, and the
 compiler keeps visuals and static bodies (`fusestatic` off, so every named frame
 survives). The antennas' inertia tensors are not positive definite and are
 replaced by a tiny diagonal one. The STL visuals become visual-only geoms, and
-each gets a box fitted to its bounding box as the collision geom (menagerie style:
-collision primitives apart from visual meshes).
+each gets a collision twin in its own group (menagerie style: collision geoms
+apart from visual ones), collided as the mesh's convex hull.
 """
 
 from __future__ import annotations
@@ -54,7 +54,9 @@ def _fix_inertias(spec: mujoco.MjSpec) -> None:
 
 
 def _split_visual_collision(spec: mujoco.MjSpec) -> None:
-    """URDF geoms become visual only; mesh visuals get a fitted box collision geom."""
+    """URDF geoms become visual only; each STL visual gets a collision twin, which
+    MuJoCo collides as the mesh's convex hull (boxes fitted to these meshes swell
+    into each other: the folded arm would start inside the torso's box)."""
     for geom in list(spec.geoms):
         geom.contype = 0
         geom.conaffinity = 0
@@ -63,17 +65,17 @@ def _split_visual_collision(spec: mujoco.MjSpec) -> None:
         if geom.type != mujoco.mjtGeom.mjGEOM_MESH:
             continue
         body = geom.parent
-        box = body.add_geom()
-        box.name = f"{body.name}_collision"
-        box.type = mujoco.mjtGeom.mjGEOM_BOX
-        box.meshname = geom.meshname
-        box.pos = geom.pos
-        box.quat = geom.quat
-        box.group = COLLISION_GROUP
-        box.contype = ROBOT_CONTYPE
-        box.conaffinity = 0
-        box.density = 0.0
-        box.rgba = [0.3, 0.6, 0.9, 0.4]
+        hull = body.add_geom()
+        hull.name = f"{body.name}_collision"
+        hull.type = mujoco.mjtGeom.mjGEOM_MESH
+        hull.meshname = geom.meshname
+        hull.pos = geom.pos
+        hull.quat = geom.quat
+        hull.group = COLLISION_GROUP
+        hull.contype = ROBOT_CONTYPE
+        hull.conaffinity = 0
+        hull.density = 0.0
+        hull.rgba = [0.3, 0.6, 0.9, 0.4]
 
 
 def _add_position_actuator(
@@ -96,8 +98,8 @@ def _add_position_actuator(
 # millimetre tracking at 2 ms steps with gravity compensated.
 SERVO_GAINS: dict[str, tuple[float, float, float]] = {
     LIFT_JOINT: (20000.0, 2000.0, 2000.0),
-    "arm_1_joint": (800.0, 40.0, 39.0),
-    "arm_2_joint": (800.0, 40.0, 39.0),
+    "arm_1_joint": (2000.0, 100.0, 39.0),
+    "arm_2_joint": (2000.0, 100.0, 39.0),
     "arm_3_joint": (500.0, 25.0, 17.86),
     "arm_4_joint": (500.0, 25.0, 17.86),
     "arm_5_joint": (150.0, 6.0, 3.0),
@@ -115,7 +117,6 @@ def tiago_spec(urdf: Path, actuated: bool = True) -> mujoco.MjSpec:
     Robot bodies are gravity compensated (as the real robot's controllers do).
     """
     spec = mujoco.MjSpec.from_string(urdf_for_mujoco(urdf))
-    spec.compiler.fitaabb = True
     spec.modelname = "tiago"
     _fix_inertias(spec)
     _split_visual_collision(spec)

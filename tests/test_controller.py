@@ -15,6 +15,7 @@ from sim.physics import Physics
 from sim.scene import SceneSettings
 
 FREE_SPACE = SceneSettings(furniture=False, base_pose=(0.0, 0.0, 0.0))
+LIFT = FREE_SPACE.lift
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +43,7 @@ def _reachable_goals(kin, rng, n):
     pairs = []
     while len(pairs) < n:
         q = rng.uniform(kin.arm_lower + 0.3, kin.arm_upper - 0.3)
-        T = kin.fk(TCP_FRAME, q, 0.0)
+        T = kin.fk(TCP_FRAME, q, LIFT)
         if T[0, 3] > 0.45 and 0.3 < T[2, 3] < 1.0 and T[1, 3] < 0.1:
             start = np.clip(q + rng.uniform(-0.25, 0.25, 7), kin.arm_lower, kin.arm_upper)
             pairs.append((start, T))
@@ -53,9 +54,9 @@ def test_reachable_goals_tracked_within_1cm_2deg_in_1s(physics, kin, rng):
     controller = WholeBodyController()
     worst = (0.0, 0.0)
     for start, T_goal in _reachable_goals(kin, rng, 6):
-        physics.set_joints({LIFT_JOINT: 0.0} | dict(zip(ARM_JOINTS, start, strict=True)))
+        physics.set_joints({LIFT_JOINT: LIFT} | dict(zip(ARM_JOINTS, start, strict=True)))
         physics.forward()
-        controller.reset(0.0, start)
+        controller.reset(LIFT, start)
         pos, ang = _run(physics, controller, T_goal, 1.0)
         worst = (max(worst[0], pos), max(worst[1], ang))
     assert worst[0] < 0.01, worst
@@ -71,7 +72,7 @@ def test_unreachable_goal_keeps_position_before_orientation(physics, kin):
         physics.reset()
         settings = dataclasses.replace(ControllerSettings(), position_cost=wp, orientation_cost=wo)
         controller = WholeBodyController(settings)
-        controller.reset(0.0, physics.arm_positions())
+        controller.reset(LIFT, physics.arm_positions())
         errors[name] = _run(physics, controller, T_goal, 4.0)
     assert errors["position_first"][0] < errors["orientation_first"][0] - 0.02, errors
     assert errors["orientation_first"][1] < errors["position_first"][1], errors
@@ -84,11 +85,11 @@ def test_lift_frozen_unless_solved_for(physics):
     for use_lift in (False, True):
         physics.reset()
         controller = WholeBodyController(ControllerSettings(use_lift=use_lift))
-        controller.reset(0.0, physics.arm_positions())
+        controller.reset(LIFT, physics.arm_positions())
         _run(physics, controller, T_goal, 2.0)
         heights[use_lift] = controller.lift
-    assert heights[False] == pytest.approx(0.0, abs=1e-9)
-    assert heights[True] > 0.02
+    assert heights[False] == pytest.approx(LIFT, abs=1e-9)
+    assert heights[True] > LIFT + 0.02
 
 
 def test_controller_settings_are_checked():

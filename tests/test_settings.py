@@ -58,7 +58,7 @@ def test_bad_values_name_the_setting(data, message):
 def test_toml_errors_name_the_file(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[record\nminutes = 1")
-    with pytest.raises(InvalidSetting, match="bad.toml"):
+    with pytest.raises(InvalidSetting, match=r"bad\.toml"):
         load_toml(bad)
     with pytest.raises(InvalidSetting, match="not found"):
         load_toml(tmp_path / "missing.toml")

@@ -1,0 +1,131 @@
+"""Workspace recording through the chain: limits, self-collision, height band, bags."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from itcm.recording import load_recording
+from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME
+from sim.controller import BODY_GEOMS, FOREARM_GEOMS, ik_model
+from sim.master import MasterSettings
+from sim.physics import ROBOT_JOINTS
+from sim.recorder import RecordSettings, record, record_shard, shard_paths
+from sim.scene import SceneSettings
+from sim.sweep import SweepSettings
+
+SCENE = SceneSettings()
+
+
+@pytest.fixture(scope="module")
+def sweep_bag(tmp_path_factory):
+    """A 2-minute raster sweep (the chain's behaviour under test)."""
+    out = tmp_path_factory.mktemp("rec") / "sweep"
+    settings = RecordSettings(minutes=2.0, sweep=SweepSettings(speed=0.08), master_log=False)
+    (result,) = record(SCENE, settings, out, show_progress=False)
+    return settings, result, load_recording([out])
+
+
+def test_two_minute_sweep_has_50hz_joint_states(sweep_bag):
+    _, result, rec = sweep_bag
+    assert len(rec) == result.joint_states == 50 * 120
+    assert rec.names == ROBOT_JOINTS
+    np.testing.assert_array_equal(np.diff(rec.stamps), 20_000_000)
+    assert rec.stamps[0] == 20_000_000
+
+
+def test_sweep_stays_within_joint_limits(sweep_bag, kin):
+    _, _, rec = sweep_bag
+    q = rec.arm()
+    assert np.all(q >= kin.arm_lower) and np.all(q <= kin.arm_upper), (
+        (q - kin.arm_lower).min(),
+        (kin.arm_upper - q).min(),
+    )
+    lift = rec.lift()
+    assert np.all(lift >= kin.lift_limits[0]) and np.all(lift <= kin.lift_limits[1])
+
+
+def test_sweep_has_no_self_collision(sweep_bag):
+    _, _, rec = sweep_bag
+    model = ik_model(SCENE.robot)
+    data = mujoco.MjData(model)
+    adr = [int(model.joint(n).qposadr[0]) for n in (LIFT_JOINT, *ARM_JOINTS)]
+    cols = [rec.names.index(n) for n in (LIFT_JOINT, *ARM_JOINTS)]
+    pairs = [(model.geom(a).id, model.geom(b).id) for a in FOREARM_GEOMS for b in BODY_GEOMS]
+    nearest = np.inf
+    for row in rec.positions[::5]:
+        data.qpos[adr] = row[cols]
+        mujoco.mj_kinematics(model, data)
+        for a, b in pairs:
+            nearest = min(nearest, mujoco.mj_geomDistance(model, data, a, b, 0.5, None))
+    assert nearest > 0.0, nearest
+
+
+def test_tcp_stays_in_the_height_band(sweep_bag, kin):
+    settings, _, rec = sweep_bag
+    z = kin.fk(TCP_FRAME, rec.arm(), rec.lift())[:, 2, 3]
+    deviation = z - settings.master.filter_height
+    in_band = np.mean(np.abs(deviation) <= 0.025)
+    print(
+        f"TCP height: mean {deviation.mean() * 1e3:+.1f} mm, std {deviation.std() * 1e3:.1f} mm, "
+        f"{in_band:.1%} within ±25 mm"
+    )
+    # The slave leaves the plane where the goal is out of reach or blocked (position
+    # first, all three axes alike); most of the sweep lies in the band.
+    assert in_band > 0.8
+    assert abs(np.median(deviation)) < 0.005
+
+
+def test_same_seed_same_bag(tmp_path):
+    settings = RecordSettings(minutes=0.05, sweep=SweepSettings(strategy="random", seed=7))
+    a, b = tmp_path / "a", tmp_path / "b"
+    record(SCENE, settings, a, show_progress=False)
+    record(SCENE, settings, b, show_progress=False)
+    ra, rb = load_recording([a]), load_recording([b])
+    np.testing.assert_array_equal(ra.positions, rb.positions)
+    np.testing.assert_array_equal(ra.stamps, rb.stamps)
+    other = dataclasses.replace(settings, sweep=SweepSettings(strategy="random", seed=8))
+    record(SCENE, other, tmp_path / "c", show_progress=False)
+    assert not np.array_equal(load_recording([tmp_path / "c"]).positions, ra.positions)
+
+
+class _StopAfter:
+    """A progress sink that interrupts the recording after `seconds` of sim time."""
+
+    def __init__(self, seconds: float) -> None:
+        self.left = seconds
+
+    def put(self, seconds: float) -> None:
+        self.left -= seconds
+        if self.left <= 0:
+            raise KeyboardInterrupt
+
+
+def test_interrupted_recording_leaves_a_readable_bag(tmp_path):
+    settings = RecordSettings(minutes=1.0)
+    path = tmp_path / "cut"
+    with pytest.raises(KeyboardInterrupt):
+        record_shard(SCENE, settings, 0, path, _StopAfter(2.0))
+    rec = load_recording([path])
+    assert len(rec) == 2 * 50
+    assert [p.name for p in tmp_path.iterdir()] == ["cut"]
+
+
+def test_shards_read_as_one_recording(tmp_path):
+    settings = RecordSettings(minutes=0.1, shards=2, workers=2, master_log=False)
+    results = record(SCENE, settings, tmp_path / "run", show_progress=False)
+    paths = shard_paths(tmp_path / "run", 2)
+    assert [r.path for r in results] == [str(p) for p in paths]
+    rec = load_recording(paths)
+    assert len(rec) == 50 * 6
+    np.testing.assert_array_equal(np.diff(rec.stamps), 20_000_000)
+
+
+def test_master_stream_is_logged_at_its_rate(tmp_path):
+    settings = RecordSettings(minutes=0.02, master=MasterSettings(rate_hz=1000.0))
+    (result,) = record(SCENE, settings, tmp_path / "m", show_progress=False)
+    assert result.master_samples == round(1.2 * 1000)
+    assert result.joint_states == round(1.2 * 50)
