@@ -1,0 +1,122 @@
+"""Top-down picture of a TS-ITCM: base poses coloured by score, the task, best and worst.
+
+Drawn with matplotlib's Agg canvas directly (no pyplot, no global backend switch), in
+the task frame, axes in metres with equal aspect.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.cm import ScalarMappable
+from matplotlib.collections import LineCollection
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+
+from itcm.atomic import atomic_path
+from itcm.merge import BasePose, TaskMap
+from itcm.task import Task
+
+
+def _arrow(ax, pose: BasePose, length: float, **style) -> None:
+    ax.annotate(
+        "",
+        xy=(pose.x + length * math.cos(pose.yaw), pose.y + length * math.sin(pose.yaw)),
+        xytext=(pose.x, pose.y),
+        arrowprops={"arrowstyle": "-|>", "lw": 2.0, **style},
+    )
+
+
+def plot_task_map(
+    task_map: TaskMap,
+    task: Task,
+    path: str | Path,
+    *,
+    title: str | None = None,
+    size_px: tuple[int, int] = (900, 750),
+    dpi: int = 100,
+) -> Path:
+    """Write a top-down PNG of `task_map` and `task` to `path` (atomically); returns it.
+
+    Each base pose is a short line from its position along the robot's forward (x)
+    direction, coloured by score; the TCP positions of the task are dots with an arrow
+    per grasp along its approach (ending at the TCP), pre-grasps are rings; the best
+    pose is a star with a thick arrow, the worst a cross. The picture is `size_px`
+    (width, height) pixels.
+    """
+    path = Path(path)
+    fig = Figure(figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    step = task_map.step
+    order = np.argsort(task_map.score, kind="stable")
+    x, y, yaw = task_map.x[order], task_map.y[order], task_map.yaw[order]
+    ends = np.stack([x + 0.6 * step * np.cos(yaw), y + 0.6 * step * np.sin(yaw)], axis=1)
+    segments = np.stack([np.stack([x, y], axis=1), ends], axis=1)
+    lo, hi = float(task_map.score.min()), float(task_map.score.max())
+    norm = Normalize(vmin=lo, vmax=hi if hi > lo else lo + 1e-9)
+    lines = LineCollection(segments, cmap="viridis", norm=norm, linewidths=1.2)
+    lines.set_array(task_map.score[order])
+    ax.add_collection(lines)
+    fig.colorbar(ScalarMappable(norm=norm, cmap="viridis"), ax=ax, label="TS-ITCM score")
+
+    for i, pos in enumerate(task.positions):
+        p = pos.T_task_tcp[:, :3, 3]
+        a = pos.T_task_tcp[:, :2, 0]
+        ax.quiver(
+            p[:, 0] - step * a[:, 0],
+            p[:, 1] - step * a[:, 1],
+            step * a[:, 0],
+            step * a[:, 1],
+            angles="xy",
+            scale_units="xy",
+            scale=1,
+            color="tab:red",
+            width=0.004,
+            label="grasp approach" if i == 0 else None,
+        )
+        ax.plot(p[:1, 0], p[:1, 1], "o", color="tab:red", ms=6, label="TCP" if i == 0 else None)
+        if pos.T_task_pre is not None:
+            q = pos.T_task_pre[:, :3, 3]
+            ax.plot(
+                q[:, 0],
+                q[:, 1],
+                "o",
+                mfc="none",
+                mec="tab:red",
+                ms=5,
+                label="pre-grasp" if i == 0 else None,
+            )
+        ax.annotate(str(i), p[0, :2], textcoords="offset points", xytext=(5, 5), color="tab:red")
+
+    best, worst = task_map.best, task_map.worst
+    ax.plot(best.x, best.y, "*", color="tab:orange", mec="k", ms=16, label="best")
+    _arrow(ax, best, 3 * step, color="tab:orange")
+    ax.plot(worst.x, worst.y, "X", color="tab:purple", mec="k", ms=11, label="worst")
+    _arrow(ax, worst, 3 * step, color="tab:purple")
+
+    tcp = task.poses()[:, :2, 3]
+    xs = np.concatenate([task_map.x, tcp[:, 0]])
+    ys = np.concatenate([task_map.y, tcp[:, 1]])
+    pad = 4 * step
+    ax.set_xlim(xs.min() - pad, xs.max() + pad)
+    ax.set_ylim(ys.min() - pad, ys.max() + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m] (task frame)")
+    ax.set_ylabel("y [m] (task frame)")
+    ax.grid(True, lw=0.3, alpha=0.5)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(
+        title
+        or (
+            f"TS-ITCM of the {task.kind} task: {len(task_map)} base cells\n"
+            f"from a {task_map.map_cells}-cell ITCM, {task.n_poses} TCP poses"
+        ),
+        fontsize=10,
+    )
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)
+    return path
