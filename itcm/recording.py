@@ -302,12 +302,35 @@ def _read_npz(path: Path) -> _Messages:
     )
 
 
+def expand_paths(paths: Sequence[str | Path]) -> list[Path]:
+    """Paths with each folder of bags (a sharded recording) replaced by its bags, sorted.
+
+    A folder is a ROS 2 bag if it holds metadata.yaml; otherwise its sub-folders that
+    are bags, and its `.bag` and `.npz` files, stand for it.
+    """
+    out: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir() and not (p / "metadata.yaml").is_file():
+            inner = sorted(
+                c
+                for c in p.iterdir()
+                if not c.name.startswith(".")
+                and ((c / "metadata.yaml").is_file() or c.suffix in (".bag", ".npz"))
+            )
+            if not inner:
+                raise InvalidRecording(
+                    f"{p}: a folder without metadata.yaml is not a ROS 2 bag, and it holds no bags"
+                )
+            out.extend(inner)
+        else:
+            out.append(p)
+    return out
+
+
 def _read(path: Path, topic: str) -> _Messages:
     if not path.exists():
         raise InvalidRecording(f"{path}: recording not found")
     if path.is_dir():
-        if not (path / "metadata.yaml").is_file():
-            raise InvalidRecording(f"{path}: a folder without metadata.yaml is not a ROS 2 bag")
         return _read_bag(path, topic, ros1=False)
     if path.suffix == ".bag":
         return _read_bag(path, topic, ros1=True)
@@ -324,7 +347,8 @@ def load_recording(paths: Sequence[str | Path], topic: str = "/joint_states") ->
 
     Args:
         paths: ROS 1 `.bag` files, ROS 2 bag folders and `.npz` files (see the module
-            docstring); a single path is accepted too.
+            docstring), or folders of them (shards, see `expand_paths`); a single path
+            is accepted too.
         topic: the `sensor_msgs/JointState` topic of the bags (`.npz` files have none).
 
     Returns:
@@ -342,8 +366,8 @@ def load_recording(paths: Sequence[str | Path], topic: str = "/joint_states") ->
     if not paths:
         raise InvalidRecording("no recording given")
     parts = []
-    for p in paths:
-        part = _read(Path(p), topic)
+    for p in expand_paths(paths):
+        part = _read(p, topic)
         missing = [j for j in ARM_JOINTS if j not in part.joints]
         if missing:
             raise InvalidRecording(

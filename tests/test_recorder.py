@@ -122,6 +122,8 @@ def test_shards_read_as_one_recording(tmp_path):
     rec = load_recording(paths)
     assert len(rec) == 50 * 6
     np.testing.assert_array_equal(np.diff(rec.stamps), 20_000_000)
+    whole = load_recording([tmp_path / "run"])  # the folder of shards reads the same
+    np.testing.assert_array_equal(whole.positions, rec.positions)
 
 
 def test_master_stream_is_logged_at_its_rate(tmp_path):
