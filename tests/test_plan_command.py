@@ -1,0 +1,66 @@
+"""`itcm plan` on a map file written by `itcm.mapfile.save_map`."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from itcm.cli import main
+from itcm.grid import Grid
+from itcm.map import ItcmMap, MapMeta
+from itcm.mapfile import save_map
+from itcm.merge import merge_task
+from itcm.task import load_task_settings, make_task
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)
+
+
+def _ring_map() -> ItcmMap:
+    """Base poses 0.45–0.70 m from the TCP, facing it within ±45°, best nearest."""
+    cells, score = [], []
+    for ix, iy, iyaw in itertools.product(range(-15, 16), range(-15, 16), range(16)):
+        r = math.hypot(ix, iy) * GRID.step
+        off = math.remainder(iyaw * GRID.rot_step - math.atan2(-iy, -ix), 2 * math.pi)
+        if 0.45 <= r <= 0.70 and abs(off) <= math.pi / 4 + 1e-9:
+            cells.append([ix, iy, 0, 0, 0, iyaw])
+            score.append(1.0 - (r - 0.45) * 2 - 0.1 * abs(off))
+    cells, score = np.array(cells), np.array(score)
+    return ItcmMap(GRID, cells, score, score, score, GRID.centres(cells), MapMeta(lift=0.2))
+
+
+def test_plan_prints_and_writes_the_result(tmp_path, capsys):
+    itcm = _ring_map()
+    save_map(itcm, tmp_path / "ring.npz")
+    scenario = tmp_path / "pp.toml"
+    scenario.write_text(
+        (SCENARIOS / "pick_and_place.toml").read_text().replace("x = 0.0", "x = 1.5", 1)
+        + "\n[build]\nanything = 1\n"
+    )
+    assert main(["plan", str(scenario), "--map", str(tmp_path / "ring.npz")]) == 0
+    out = capsys.readouterr().out
+    assert "best (world)" in out and "TS-ITCM:" in out and f"map: {len(itcm)} cells" in out
+    data = json.loads((tmp_path / "ring.pp.plan.json").read_text())
+    assert (tmp_path / "ring.pp.plan.png").stat().st_size > 10_000
+    settings = load_task_settings(scenario)
+    tm = merge_task(itcm, make_task(settings, itcm.grid), settings.world.matrix())
+    assert data["ts_itcm"]["cells"] == len(tm)
+    assert data["ts_itcm"]["best"]["task"] == pytest.approx(tm.best.as_dict())
+    world = data["ts_itcm"]["best"]["world"]
+    assert world["x"] == pytest.approx(tm.best.x + 1.5) and world["y"] == pytest.approx(tm.best.y)
+    assert data["task"]["n_poses"] == 12 and data["map"]["cells"] == len(itcm)
+
+
+def test_plan_without_a_common_base_is_a_clear_error(tmp_path, capsys):
+    save_map(_ring_map(), tmp_path / "ring.npz")
+    scenario = tmp_path / "far.toml"
+    scenario.write_text("[task]\n[task.pick_and_place]\nplace_xy = [0.0, -3.0]\n")
+    argv = ["plan", str(scenario), "--map", str(tmp_path / "ring.npz"), "--json", "x.json"]
+    assert main(argv) == 2
+    assert "position 1 at (0.000, -3.000, 0.410)" in capsys.readouterr().err
+    assert not Path("x.json").exists()
