@@ -400,8 +400,9 @@ class _Placer:
                     f"{self.task.kind} task, {_where(self.task, i)}: no orientation has a base "
                     "cell that reaches both its grasp and its pre-grasp"
                 )
-            xy = task_unkeys(here.keys)[:, :2]
-            self._positions[relative] = (here, np.stack([xy.min(axis=0), xy.max(axis=0)]))
+            x = (here.keys[[0, -1]] >> (3 * _BITS)) - _OFFSET  # keys sort by x first
+            y = ((here.keys >> (2 * _BITS)) & _MASK) - _OFFSET
+            self._positions[relative] = (here, np.array([[x[0], y.min()], [x[1], y.max()]]))
         here, box = self._positions[relative]
         return self.shifted(here, box, ox, oy)
 
