@@ -41,8 +41,8 @@ class MasterSettings:
     workspace: tuple[float, float, float] = (0.070, 0.160, 0.120)
     yaw_limits: tuple[float, float] = (-2.2, 2.2)
     rate_hz: float = 1000.0
-    scale: float = 10.0
-    slave_origin: tuple[float, float, float] = (0.55, -0.30, 0.60)
+    scale: float = 8.0
+    slave_origin: tuple[float, float, float] = (0.65, -0.25, 0.60)
     filter: bool = True
     filter_height: float = 0.41
 
