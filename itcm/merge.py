@@ -122,7 +122,7 @@ def _max_per_key(keys: np.ndarray, score: np.ndarray) -> tuple[np.ndarray, np.nd
     order = np.argsort(keys, kind="stable")
     k, s = keys[order], score[order]
     starts = np.flatnonzero(np.concatenate(([True], k[1:] != k[:-1])))
-    if starts.size == k.size:
+    if k.size == 0 or starts.size == k.size:
         return k, s
     return k[starts], np.maximum.reduceat(s, starts)
 

@@ -241,12 +241,16 @@ def test_pre_grasp_intersection_and_orientation_union():
 
 
 def test_positions_without_a_common_base_name_the_position():
+    rng = np.random.default_rng(2)
     itcm = _map([[-8, 0, 0, 0, 0, 0], [-9, 0, 0, 0, 0, 0]], [0.9, 0.4])
     with pytest.raises(NoFeasibleBase, match=r"position 1 at \(1\.000, 0\.000, 0\.410\)") as err:
         merge_task(itcm, _task([(0, 0), (1.0, 0.0)], [0, 0]))
     assert "positions 0..0 share 2 cells, position 1 has 2" in str(err.value)
-    with pytest.raises(NoFeasibleBase, match=r"position 0.*both its grasp and its pre-grasp"):
-        merge_task(_map([[-8, 0, 0, 0, 0, 0]], [0.5]), _task([(0, 0)], [0], pre=1))
+    lone = _map([[-8, 0, 0, 0, 0, 0]], [0.5])
+    for yaws in ([0], [0, 90]):
+        with pytest.raises(NoFeasibleBase, match=r"position 0.*both its grasp and its pre-grasp"):
+            merge_task(lone, _task([(0, 0)], [yaws], pre=1))
+    assert len(union(CellScores.from_cells(np.zeros((0, 4)), []), intersect(*_parts(rng, 1)))) > 0
 
 
 def test_paper_task_on_a_synthetic_map():
