@@ -177,6 +177,9 @@ def record(
             return [record_shard(scene, settings, 0, paths[0], _BarQueue(bar))]
         workers = settings.workers or os.cpu_count() or 1
         ctx = mp.get_context("spawn")
+        # One shard per core: keep each worker's BLAS to one thread (inherited at spawn).
+        for var in _THREAD_VARS:
+            os.environ.setdefault(var, "1")
         with (
             ctx.Manager() as manager,
             ProcessPoolExecutor(min(workers, settings.shards), ctx) as pool,
@@ -191,6 +194,9 @@ def record(
             return [f.result() for f in futures]
     finally:
         bar.close()
+
+
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 class _BarQueue:
