@@ -35,13 +35,14 @@ by one.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from itcm.errors import GridMismatch, InvalidSetting, NoFeasibleBase
 from itcm.map import ItcmMap
-from itcm.task import Task, wrap_angle
+from itcm.task import KeepOut, Task, wrap_angle
 
 LIFT_LIMITS: tuple[float, float] = (0.0, 0.35)
 """TIAGo's `torso_lift_joint` range [m] (`TiagoKinematics.lift_limits`)."""
@@ -443,6 +444,8 @@ def merge_task(
     task: Task,
     T_world_task: np.ndarray | None = None,
     lift_limits: tuple[float, float] = LIFT_LIMITS,
+    keep_out: Sequence[KeepOut] = (),
+    base_radius: float = 0.30,
 ) -> TaskMap:
     """The TS-ITCM of `task` from the map `itcm` (eqs. 7–9).
 
@@ -452,6 +455,8 @@ def merge_task(
         T_world_task: (4, 4) pose of the task frame in the world, on the floor;
             identity by default (the testbed's world frame is the task frame).
         lift_limits: lift range [m] a base cell may ask for.
+        keep_out: floor rectangles (task frame) that a base footprint of
+            `base_radius` [m] must not overlap; applied to the merged map.
 
     Raises:
         NoFeasibleBase: a task pose has no feasible base cell, no orientation of a
@@ -472,6 +477,18 @@ def merge_task(
                 f"cells, position {i} has {len(here)})"
             )
         acc = merged
+    if keep_out:
+        cells = acc.cells
+        x, y = cells[:, 0] * placer.step, cells[:, 1] * placer.step
+        clear = np.ones(len(cells), bool)
+        for box in keep_out:
+            clear &= box.clearance(x, y) >= base_radius
+        if not clear.any():
+            raise NoFeasibleBase(
+                f"{task.kind} task: all {len(cells)} base cells that reach every position "
+                f"overlap a keep-out area ({len(keep_out)} given, base radius {base_radius} m)"
+            )
+        acc = CellScores(acc.keys[clear], acc.score[clear])
     return TaskMap(
         step=placer.step,
         rot_step=placer.rot_step,

@@ -129,7 +129,14 @@ def run_plan(args: argparse.Namespace) -> int:
     settings = load_task_settings(scenario)
     itcm_map = load_map(map_path)
     task = make_task(settings, itcm_map.grid)
-    tm = merge_task(itcm_map, task, settings.world.matrix(), tuple(args.lift_limits))
+    tm = merge_task(
+        itcm_map,
+        task,
+        settings.world.matrix(),
+        tuple(args.lift_limits),
+        settings.keep_out,
+        settings.base_radius,
+    )
     stem = f"{map_path.stem}.{scenario.stem}.plan"
     png = Path(args.png) if args.png else map_path.with_name(stem + ".png")
     out = Path(args.json) if args.json else map_path.with_name(stem + ".json")

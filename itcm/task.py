@@ -154,6 +154,26 @@ class WorldPose:
 
 
 @dataclass(frozen=True)
+class KeepOut:
+    """A floor rectangle the base must not overlap (a table), in the task frame [m]."""
+
+    xy_min: tuple[float, float]
+    xy_max: tuple[float, float]
+
+    def __post_init__(self) -> None:
+        if not (self.xy_min[0] < self.xy_max[0] and self.xy_min[1] < self.xy_max[1]):
+            raise InvalidSetting(
+                f"keep_out needs xy_min < xy_max, got {self.xy_min}, {self.xy_max}"
+            )
+
+    def clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """(N,) distance [m] of points (x, y) (N,) to the rectangle (0 inside)."""
+        dx = np.maximum.reduce([self.xy_min[0] - x, np.zeros_like(x), x - self.xy_max[0]])
+        dy = np.maximum.reduce([self.xy_min[1] - y, np.zeros_like(y), y - self.xy_max[1]])
+        return np.hypot(dx, dy)
+
+
+@dataclass(frozen=True)
 class TaskSettings:
     """The `[task]` table of a scenario; the defaults are the paper's task.
 
@@ -169,6 +189,9 @@ class TaskSettings:
             (0: no pre-grasp).
         world: pose of the task frame in the world (identity: the testbed's world
             frame is the task frame).
+        keep_out: floor rectangles (tables) the base footprint must not overlap.
+        base_radius: radius [m] of the base footprint (the PMB2 base: 0.27 m, plus
+            a margin).
     """
 
     kind: Literal["pick_and_place", "linear", "curved"] = "pick_and_place"
@@ -179,8 +202,12 @@ class TaskSettings:
     linear: LinearSettings = field(default_factory=LinearSettings)
     curved: CurvedSettings = field(default_factory=CurvedSettings)
     world: WorldPose = field(default_factory=WorldPose)
+    keep_out: tuple[KeepOut, ...] = ()
+    base_radius: float = 0.30
 
     def __post_init__(self) -> None:
+        if not self.base_radius >= 0:
+            raise InvalidSetting(f"task.base_radius must be ≥ 0 m, got {self.base_radius}")
         if not (math.isfinite(self.height) and self.height > 0):
             raise InvalidSetting(f"task.height must be > 0 m, got {self.height}")
         if not self.grasp_yaws_deg:

@@ -20,7 +20,7 @@ from itcm.merge import (
     transform_map,
     union,
 )
-from itcm.task import TaskSettings, make_task, pose_xy_yaw, task_from_targets
+from itcm.task import KeepOut, TaskSettings, make_task, pose_xy_yaw, task_from_targets
 
 STEP, ROT = 0.05, math.pi / 8
 GRID = Grid(step=STEP, rot_step=ROT, z_origin=-0.41)  # as the builder: layer 0 at the base
@@ -278,6 +278,26 @@ def test_paper_task_on_a_synthetic_map():
     assert tm.cells.flags.writeable is False
     with pytest.raises(InvalidSetting, match="floor"):
         merge_task(itcm, task, T_world_task=pose_xy_yaw(1.0, 2.0, 0.0, z=0.1))
+
+
+def test_keep_out_drops_bases_whose_footprint_overlaps_the_table():
+    rng = np.random.default_rng(3)
+    itcm = _random_map(rng, lift=0.1)
+    task = _task([(0.0, 0.0)], [[0.0, 90.0, -90.0]])
+    free = merge_task(itcm, task)
+    table = KeepOut(xy_min=(-0.10, -0.45), xy_max=(0.40, 0.30))
+    kept = merge_task(itcm, task, keep_out=[table], base_radius=0.2)
+    # By hand: a cell stays iff its centre is ≥ 0.2 m from the rectangle.
+    dx = np.maximum(np.maximum(-0.10 - free.x, 0), free.x - 0.40)
+    dy = np.maximum(np.maximum(-0.45 - free.y, 0), free.y - 0.30)
+    expected = np.hypot(dx, dy) >= 0.2
+    assert 0 < expected.sum() < len(free)
+    np.testing.assert_array_equal(kept.cells, free.cells[expected])
+    np.testing.assert_array_equal(kept.score, free.score[expected])
+    with pytest.raises(NoFeasibleBase, match="keep-out"):
+        merge_task(itcm, task, keep_out=[table], base_radius=5.0)
+    with pytest.raises(InvalidSetting, match="xy_min < xy_max"):
+        KeepOut(xy_min=(0.0, 0.0), xy_max=(0.0, 1.0))
 
 
 def test_task_on_another_grid_is_refused():

@@ -48,8 +48,16 @@ def test_plan_prints_and_writes_the_result(tmp_path, capsys):
     data = json.loads((tmp_path / "ring.pp.plan.json").read_text())
     assert (tmp_path / "ring.pp.plan.png").stat().st_size > 10_000
     settings = load_task_settings(scenario)
-    tm = merge_task(itcm, make_task(settings, itcm.grid), settings.world.matrix())
+    task = make_task(settings, itcm.grid)
+    tm = merge_task(
+        itcm,
+        task,
+        settings.world.matrix(),
+        keep_out=settings.keep_out,
+        base_radius=settings.base_radius,
+    )
     assert data["ts_itcm"]["cells"] == len(tm)
+    assert len(tm) < len(merge_task(itcm, task, settings.world.matrix()))  # the table
     assert data["ts_itcm"]["best"]["task"] == pytest.approx(tm.best.as_dict())
     world = data["ts_itcm"]["best"]["world"]
     assert world["x"] == pytest.approx(tm.best.x + 1.5) and world["y"] == pytest.approx(tm.best.y)
