@@ -16,8 +16,8 @@ from itcm.map import ItcmMap, MapMeta
 from itcm.mapfile import save_map
 from itcm.merge import merge_task
 from itcm.task import load_task_settings, make_task
+from tests.paths import SCENARIOS
 
-SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)
 
 

@@ -22,9 +22,9 @@ SCENE = SceneSettings()
 
 @pytest.fixture(scope="module")
 def sweep_bag(tmp_path_factory):
-    """A 2-minute raster sweep (the chain's behaviour under test)."""
+    """A 2-minute raster sweep with the default settings (the chain under test)."""
     out = tmp_path_factory.mktemp("rec") / "sweep"
-    settings = RecordSettings(minutes=2.0, sweep=SweepSettings(speed=0.08), master_log=False)
+    settings = RecordSettings(minutes=2.0, master_log=False)
     (result,) = record(SCENE, settings, out, show_progress=False)
     return settings, result, load_recording([out])
 
@@ -75,7 +75,7 @@ def test_tcp_stays_in_the_height_band(sweep_bag, kin):
     )
     # The slave leaves the plane where the goal is out of reach or blocked (position
     # first, all three axes alike); most of the sweep lies in the band.
-    assert in_band > 0.8
+    assert in_band > 0.9
     assert abs(np.median(deviation)) < 0.005
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,9 +19,9 @@ from itcm.task import (
     pose_xy_yaw,
     task_from_targets,
 )
+from tests.paths import SCENARIOS
 
 GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)
-SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def _xy(task) -> np.ndarray:

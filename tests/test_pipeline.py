@@ -1,0 +1,67 @@
+"""Record → build → plan → reach: a map from our own recording plans the paper's task.
+
+The map is built from a short simulated sweep (the chain as it really behaves),
+merged for the paper's pick-and-place task with the table kept clear of the base,
+and the best base pose is then tried in the simulator: the whole-body controller
+drives the arm from its home posture to the pre-grasp and grasp of each position.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from itcm.builder import build_map
+from itcm.merge import merge_task
+from itcm.recording import load_recording
+from itcm.task import load_task_settings, make_task
+from sim.reach import reach_position
+from sim.recorder import RecordSettings, record
+from sim.scene import SceneSettings
+from tests.paths import SCENARIOS
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory, kin):
+    out = tmp_path_factory.mktemp("pipeline") / "sweep"
+    record(
+        SceneSettings(),
+        RecordSettings(minutes=4.0, shards=2, master_log=False),
+        out,
+        show_progress=False,
+    )
+    rec = load_recording([out])
+    itcm = build_map(rec.arm(), rec.lift(), kin, sources=rec.sources)
+    settings = load_task_settings(SCENARIOS / "pick_and_place.toml")
+    task = make_task(settings, itcm.grid)
+    task_map = merge_task(
+        itcm,
+        task,
+        settings.world.matrix(),
+        keep_out=settings.keep_out,
+        base_radius=settings.base_radius,
+    )
+    return itcm, task, task_map
+
+
+def test_the_paper_task_has_feasible_base_poses(planned):
+    itcm, task, task_map = planned
+    assert len(itcm) > 1000
+    assert len(task.positions) == 2 and task.n_poses == 12
+    assert 0 < len(task_map) < len(itcm)
+    best, worst = task_map.best, task_map.worst
+    assert best.score > worst.score
+    # The base footprint stays clear of the table (x ≥ -0.10 m in the task frame).
+    assert best.x <= -0.10 - 0.30 + 1e-9
+
+
+def test_the_robot_reaches_every_position_from_the_best_pose(planned):
+    """In free space, as recorded: from the best cell's centre the controller brings
+    the TCP to a grasp orientation of each position within 1 cm and 2°."""
+    _, task, task_map = planned
+    best = task_map.best
+    for position in range(len(task.positions)):
+        reaches = reach_position(best, task, position, scene=SceneSettings(furniture=False))
+        done = [r for r in reaches if r.reached(0.01, math.radians(2.0))]
+        assert done, (position, reaches)
