@@ -36,8 +36,9 @@ class Reach:
         return self.position_error <= tolerance and self.orientation_error <= angle
 
 
-def _drive(physics: Physics, controller: WholeBodyController, T_base_goal: np.ndarray,
-           seconds: float) -> tuple[float, float]:
+def _drive(
+    physics: Physics, controller: WholeBodyController, T_base_goal: np.ndarray, seconds: float
+) -> tuple[float, float]:
     substeps = round(controller.dt / physics.model.opt.timestep)
     for _ in range(round(seconds / controller.dt)):
         controller.step(T_base_goal)
