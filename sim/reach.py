@@ -13,14 +13,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from itcm.merge import BasePose
-from itcm.robot import LIFT_JOINT
 from itcm.task import Task
-from sim.controller import ControllerSettings, WholeBodyController
+from sim.controller import ControllerSettings
 from sim.physics import Physics
 from sim.scene import SceneSettings
+from sim.slave import Slave
 
 
 @dataclass(frozen=True)
@@ -34,20 +33,6 @@ class Reach:
 
     def reached(self, tolerance: float = 0.01, angle: float = math.radians(2.0)) -> bool:
         return self.position_error <= tolerance and self.orientation_error <= angle
-
-
-def _drive(
-    physics: Physics, controller: WholeBodyController, T_base_goal: np.ndarray, seconds: float
-) -> tuple[float, float]:
-    substeps = round(controller.dt / physics.model.opt.timestep)
-    for _ in range(round(seconds / controller.dt)):
-        controller.step(T_base_goal)
-        physics.command({LIFT_JOINT: controller.lift})
-        physics.command_arm(controller.q_arm)
-        physics.step(substeps)
-    T = physics.in_base(physics.tcp_pose())
-    angle = Rotation.from_matrix(T_base_goal[:3, :3] @ T[:3, :3].T).magnitude()
-    return float(np.linalg.norm(T_base_goal[:3, 3] - T[:3, 3])), float(angle)
 
 
 def reach_position(
@@ -81,14 +66,13 @@ def reach_position(
     here = task.positions[position]
     results = []
     try:
+        T_base_task = np.linalg.inv(T_task_base)
         for k, yaw in enumerate(here.yaws):
             physics.reset()
-            ctrl = WholeBodyController(controller, scene.robot)
-            ctrl.reset(base.lift, physics.arm_positions())
-            T_base_task = np.linalg.inv(T_task_base)
+            slave = Slave(physics, controller)
             if here.T_task_pre is not None:
-                _drive(physics, ctrl, T_base_task @ here.T_task_pre[k], seconds)
-            err = _drive(physics, ctrl, T_base_task @ here.T_task_tcp[k], seconds)
+                slave.hold(T_base_task @ here.T_task_pre[k], seconds)
+            err = slave.hold(T_base_task @ here.T_task_tcp[k], seconds)
             results.append(Reach(position, float(yaw), *err))
     finally:
         physics.close()

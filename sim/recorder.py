@@ -24,11 +24,11 @@ from tqdm import tqdm
 
 from itcm.bags import BagWriter
 from itcm.errors import InvalidSetting
-from itcm.robot import LIFT_JOINT
-from sim.controller import ControllerSettings, WholeBodyController
+from sim.controller import ControllerSettings
 from sim.master import MasterDevice, MasterSettings
 from sim.physics import ROBOT_JOINTS, Physics
 from sim.scene import SceneSettings
+from sim.slave import Slave
 from sim.sweep import Sweep, SweepSettings
 
 
@@ -112,20 +112,15 @@ def record_shard(
     wall = time.perf_counter()
     scene = recording_scene(scene, record)
     physics = Physics(scene)
-    ctrl_settings = record.controller
-    controller = WholeBodyController(ctrl_settings, scene.robot)
-    controller.reset(record.lift, physics.arm_positions())
+    slave = Slave(physics, record.controller)
     device = MasterDevice(record.master)
     sweep = Sweep(record.master, record.sweep, record.duration)
     start, end = shard_window(record, index)
-    dt = 1.0 / ctrl_settings.rate_hz
-    substeps = round(dt / scene.timestep)
-    if abs(substeps * scene.timestep - dt) > 1e-12:
-        raise InvalidSetting(f"control period {dt} s is not a multiple of the timestep")
-    js_every = round(ctrl_settings.rate_hz / record.joint_state_hz)
+    dt = slave.controller.dt
+    js_every = round(record.controller.rate_hz / record.joint_state_hz)
     per_period = max(1, round(record.master.rate_hz * dt))
     periods = round((end - start) / dt)
-    chunk = max(1, round(ctrl_settings.rate_hz))  # pen evaluated one second at a time
+    chunk = max(1, round(record.controller.rate_hz))  # pen evaluated one second at a time
     n_js = n_master = 0
     with BagWriter(path, ROBOT_JOINTS) as bag:
         for first in range(0, periods, chunk):
@@ -135,10 +130,7 @@ def record_shard(
             goals = device.goal(pen.position[::per_period], pen.rpy[::per_period])
             T_pen = pen.poses() if record.master_log else None
             for k in range(count):
-                controller.step(goals[k])
-                physics.command({LIFT_JOINT: controller.lift})
-                physics.command_arm(controller.q_arm)
-                physics.step(substeps)
+                slave.step(goals[k])
                 stamp_ns = round((start + (first + k + 1) * dt) * 1e9)
                 if (first + k + 1) % js_every == 0:
                     bag.write_joint_state(

@@ -10,9 +10,10 @@ from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting
 from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME
-from sim.controller import ControllerSettings, WholeBodyController
+from sim.controller import ControllerSettings
 from sim.physics import Physics
 from sim.scene import SceneSettings
+from sim.slave import Slave
 
 FREE_SPACE = SceneSettings(furniture=False, base_pose=(0.0, 0.0, 0.0))
 LIFT = FREE_SPACE.lift
@@ -23,18 +24,6 @@ def physics():
     p = Physics(FREE_SPACE)
     yield p
     p.close()
-
-
-def _run(physics, controller, T_goal, seconds):
-    substeps = round(controller.dt / physics.model.opt.timestep)
-    for _ in range(round(seconds / controller.dt)):
-        controller.step(T_goal)
-        physics.command({LIFT_JOINT: controller.lift})
-        physics.command_arm(controller.q_arm)
-        physics.step(substeps)
-    T = physics.in_base(physics.tcp_pose())
-    angle = Rotation.from_matrix(T_goal[:3, :3] @ T[:3, :3].T).magnitude()
-    return float(np.linalg.norm(T_goal[:3, 3] - T[:3, 3])), float(angle)
 
 
 def _reachable_goals(kin, rng, n):
@@ -51,13 +40,11 @@ def _reachable_goals(kin, rng, n):
 
 
 def test_reachable_goals_tracked_within_1cm_2deg_in_1s(physics, kin, rng):
-    controller = WholeBodyController()
     worst = (0.0, 0.0)
     for start, T_goal in _reachable_goals(kin, rng, 6):
         physics.set_joints({LIFT_JOINT: LIFT} | dict(zip(ARM_JOINTS, start, strict=True)))
         physics.forward()
-        controller.reset(LIFT, start)
-        pos, ang = _run(physics, controller, T_goal, 1.0)
+        pos, ang = Slave(physics).hold(T_goal, 1.0)
         worst = (max(worst[0], pos), max(worst[1], ang))
     assert worst[0] < 0.01, worst
     assert worst[1] < np.radians(2.0), worst
@@ -71,9 +58,7 @@ def test_unreachable_goal_keeps_position_before_orientation(physics, kin):
     for name, (wp, wo) in {"position_first": (1.0, 0.05), "orientation_first": (0.01, 1.0)}.items():
         physics.reset()
         settings = dataclasses.replace(ControllerSettings(), position_cost=wp, orientation_cost=wo)
-        controller = WholeBodyController(settings)
-        controller.reset(LIFT, physics.arm_positions())
-        errors[name] = _run(physics, controller, T_goal, 4.0)
+        errors[name] = Slave(physics, settings).hold(T_goal, 4.0)
     assert errors["position_first"][0] < errors["orientation_first"][0] - 0.02, errors
     assert errors["orientation_first"][1] < errors["position_first"][1], errors
 
@@ -84,10 +69,9 @@ def test_lift_frozen_unless_solved_for(physics):
     heights = {}
     for use_lift in (False, True):
         physics.reset()
-        controller = WholeBodyController(ControllerSettings(use_lift=use_lift))
-        controller.reset(LIFT, physics.arm_positions())
-        _run(physics, controller, T_goal, 2.0)
-        heights[use_lift] = controller.lift
+        slave = Slave(physics, ControllerSettings(use_lift=use_lift))
+        slave.hold(T_goal, 2.0)
+        heights[use_lift] = slave.controller.lift
     assert heights[False] == pytest.approx(LIFT, abs=1e-9)
     assert heights[True] > LIFT + 0.02
 
