@@ -30,19 +30,26 @@ from itcm.robot import RobotSettings, TiagoKinematics
 from itcm.settings import from_dict, load_toml
 
 
+def _table(data: dict, name: str, path: str | Path) -> dict:
+    table = data.get(name, {})
+    if not isinstance(table, dict):
+        raise InvalidSetting(f"{path}: [{name}] must be a table")
+    return table
+
+
+def load_robot(path: str | Path | None) -> RobotSettings:
+    """Robot settings from a scenario file's `[robot]` table (defaults without one)."""
+    if path is None:
+        return RobotSettings()
+    return from_dict(RobotSettings, _table(load_toml(path), "robot", path), f"{path} [robot]")
+
+
 def load_scenario(path: str | Path | None) -> tuple[BuildSettings, RobotSettings]:
     """Build and robot settings from a scenario file's `[build]` and `[robot]` tables."""
     if path is None:
         return BuildSettings(), RobotSettings()
-    data = load_toml(path)
-    build = data.get("build", {})
-    robot = data.get("robot", {})
-    if not isinstance(build, dict) or not isinstance(robot, dict):
-        raise InvalidSetting(f"{path}: [build] and [robot] must be tables")
-    return (
-        from_dict(BuildSettings, build, f"{path} [build]"),
-        from_dict(RobotSettings, robot, f"{path} [robot]"),
-    )
+    build = _table(load_toml(path), "build", path)
+    return from_dict(BuildSettings, build, f"{path} [build]"), load_robot(path)
 
 
 def save_map_png(itcm_map: ItcmMap, path: str | Path) -> None:

@@ -3,7 +3,8 @@
     itcm plan SCENARIO --map MAP [--png PATH] [--json PATH] [--lift-limits LO HI]
 
 Reads the scenario's `[task]` table (with its `[task.world]` pose of the task frame),
-the map with `itcm.mapfile.load_map`, merges the TS-ITCM, prints the best and worst
+the map with `itcm.mapfile.load_map` (refused if it belongs to another robot than the
+scenario's `[robot]`), merges the TS-ITCM, prints the best and worst
 base pose in the task frame and in the world, and writes a top-down PNG and a JSON
 of the result (both atomically; by default beside the map, named after the map and
 the scenario).
@@ -20,10 +21,12 @@ from typing import Any
 import numpy as np
 
 from itcm.atomic import atomic_path
+from itcm.build_command import load_robot
 from itcm.map import ItcmMap
 from itcm.mapfile import load_map
 from itcm.merge import LIFT_LIMITS, BasePose, TaskMap, merge_task
 from itcm.plot import plot_task_map
+from itcm.robot import TiagoKinematics
 from itcm.task import Task, TaskSettings, load_task_settings, make_task
 
 
@@ -127,7 +130,8 @@ def result_json(
 def run_plan(args: argparse.Namespace) -> int:
     scenario, map_path = Path(args.scenario), Path(args.map)
     settings = load_task_settings(scenario)
-    itcm_map = load_map(map_path)
+    robot = TiagoKinematics(load_robot(scenario))
+    itcm_map = load_map(map_path, robot_hash=robot.model_hash)
     task = make_task(settings, itcm_map.grid)
     tm = merge_task(
         itcm_map,

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from itcm.atomic import atomic_path
+from itcm.errors import InvalidSetting
 from itcm.settings import from_dict, load_toml
 from sim.physics import Physics
 from sim.recorder import RecordSettings, record
@@ -18,10 +19,16 @@ from sim.scene import SceneSettings
 
 
 def scene_settings(scenario: str | None) -> SceneSettings:
-    """`[scene]` table of a scenario TOML file, or the defaults."""
+    """`[scene]` table of a scenario TOML file (the robot from its `[robot]`), or defaults."""
     if scenario is None:
         return SceneSettings()
-    return from_dict(SceneSettings, load_toml(scenario).get("scene", {}), f"{scenario}: [scene]")
+    data = load_toml(scenario)
+    table = dict(data.get("scene", {}))
+    if "robot" in data:
+        if "robot" in table:
+            raise InvalidSetting(f"{scenario}: give the robot in [robot] only, not in [scene]")
+        table["robot"] = data["robot"]
+    return from_dict(SceneSettings, table, f"{scenario}: [scene]")
 
 
 def overview_camera(physics: Physics) -> mujoco.MjvCamera:

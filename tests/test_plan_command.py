@@ -15,13 +15,16 @@ from itcm.grid import Grid
 from itcm.map import ItcmMap, MapMeta
 from itcm.mapfile import save_map
 from itcm.merge import merge_task
+from itcm.robot import TiagoKinematics
 from itcm.task import load_task_settings, make_task
 from tests.paths import SCENARIOS
+
+ROBOT_HASH = TiagoKinematics().model_hash
 
 GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)
 
 
-def _ring_map() -> ItcmMap:
+def _ring_map(robot_hash: str = ROBOT_HASH) -> ItcmMap:
     """Base poses 0.45–0.70 m from the TCP, facing it within ±45°, best nearest."""
     cells, score = [], []
     for ix, iy, iyaw in itertools.product(range(-15, 16), range(-15, 16), range(16)):
@@ -31,7 +34,15 @@ def _ring_map() -> ItcmMap:
             cells.append([ix, iy, 0, 0, 0, iyaw])
             score.append(1.0 - (r - 0.45) * 2 - 0.1 * abs(off))
     cells, score = np.array(cells), np.array(score)
-    return ItcmMap(GRID, cells, score, score, score, GRID.centres(cells), MapMeta(lift=0.2))
+    return ItcmMap(
+        GRID,
+        cells,
+        score,
+        score,
+        score,
+        GRID.centres(cells),
+        MapMeta(lift=0.2, robot_hash=robot_hash),
+    )
 
 
 def test_plan_prints_and_writes_the_result(tmp_path, capsys):
@@ -72,3 +83,11 @@ def test_plan_without_a_common_base_is_a_clear_error(tmp_path, capsys):
     assert main(argv) == 2
     assert "position 1 at (0.000, -3.000, 0.410)" in capsys.readouterr().err
     assert not Path("x.json").exists()
+
+
+def test_plan_refuses_a_map_of_another_robot(tmp_path, capsys):
+    save_map(_ring_map(robot_hash="0" * 64), tmp_path / "other.npz")
+    args = ["plan", str(SCENARIOS / "pick_and_place.toml"), "--map", str(tmp_path / "other.npz")]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "other.npz" in err and "robot" in err and "0" * 64 in err
