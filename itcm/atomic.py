@@ -18,11 +18,12 @@ def atomic_path(target: str | Path, suffix: str = "") -> Iterator[Path]:
     """Yield a temporary path beside `target`; on success rename it onto `target`.
 
     Works for files and for folders (a ROS 2 bag is a folder). On an exception the
-    temporary is removed and `target` is left as it was.
+    temporary is removed and `target` is left as it was. `suffix` ends the
+    temporary's name, for writers that pick a format by extension (".png", ".mp4").
     """
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix + ".tmp", dir=target.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp" + suffix, dir=target.parent)
     os.close(fd)
     os.unlink(tmp)
     tmp_path = Path(tmp)

@@ -6,16 +6,13 @@ import argparse
 import json
 from pathlib import Path
 
-import imageio.v3 as iio
-import mujoco
-import numpy as np
-
 from itcm.atomic import atomic_path
 from itcm.errors import InvalidSetting
 from itcm.settings import from_dict, load_toml
 from sim.physics import Physics
 from sim.recorder import RecordSettings, record
 from sim.scene import SceneSettings
+from sim.views import overview_camera, write_png
 
 
 def scene_settings(scenario: str | None) -> SceneSettings:
@@ -29,22 +26,6 @@ def scene_settings(scenario: str | None) -> SceneSettings:
             raise InvalidSetting(f"{scenario}: give the robot in [robot] only, not in [scene]")
         table["robot"] = data["robot"]
     return from_dict(SceneSettings, table, f"{scenario}: [scene]")
-
-
-def overview_camera(physics: Physics) -> mujoco.MjvCamera:
-    """A free camera behind and left of the robot that sees robot, table and cup."""
-    cam = mujoco.MjvCamera()
-    base = physics.base_pose()[:3, 3]
-    cup = physics.cup_pose()[:3, 3]
-    cam.lookat[:] = (base + cup) / 2 + np.array([0.0, 0.0, 0.5])
-    cam.distance = 1.2 * float(np.linalg.norm(cup[:2] - base[:2])) + 1.6
-    cam.azimuth, cam.elevation = 140.0, -25.0
-    return cam
-
-
-def write_png(path: Path, image: np.ndarray) -> None:
-    with atomic_path(path, ".png") as tmp:
-        iio.imwrite(tmp, image, extension=".png")
 
 
 def render_scene(settings: SceneSettings, out: Path) -> dict[str, str]:
@@ -140,21 +121,3 @@ def add_record_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, help="processes (default: all cores)")
     p.add_argument("--no-filter", action="store_true", help="record without the height filter")
     p.set_defaults(func=_record)
-
-
-def _demo(args: argparse.Namespace) -> int:
-    out = Path(args.out)
-    files = render_scene(scene_settings(args.scenario), out / "scene")
-    print(json.dumps(files, indent=2))
-    return 0
-
-
-def add_demo_command(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "demo",
-        help="the main job on small defaults (what `make demo` runs)",
-        description="Run the pipeline on small defaults and write what a person can look at.",
-    )
-    p.add_argument("scenario", nargs="?", help="scenario TOML file (default: built-in)")
-    p.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
-    p.set_defaults(func=_demo)

@@ -217,7 +217,7 @@ def build_spec(settings: SceneSettings | None = None) -> mujoco.MjSpec:
     spec.option.impratio = 5.0
     spec.visual.global_.offwidth = max(1280, s.camera.width)
     spec.visual.global_.offheight = max(960, s.camera.height)
-    spec.visual.quality.shadowsize = 4096
+    spec.visual.quality.shadowsize = 2048  # lamp shadows; 4096 doubles software-GL frame time
     spec.visual.headlight.ambient = [0.25, 0.25, 0.25]
     spec.visual.headlight.diffuse = [0.35, 0.35, 0.35]
     _add_planar_base(spec)

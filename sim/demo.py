@@ -1,0 +1,124 @@
+"""`itcm demo`: the whole pipeline on small defaults, with outputs a person can look at.
+
+record (a short seeded sweep through the chain) → build (the ITCM) → plan (the
+paper's pick-and-place) → replay (the best and worst base pose tried in the scene
+with the table and cup, filmed from the head camera). Each step runs the same
+subcommand a user would type; every file lands in one output folder.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from itcm.atomic import atomic_path
+from itcm.cli import main as itcm
+from itcm.errors import ItcmError
+from itcm.mapfile import load_map
+from itcm.merge import BasePose
+from itcm.task import load_task_settings, make_task
+from sim.cli import render_scene, scene_settings
+from sim.film import film_pick
+from sim.reach import reach_position
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def _run(*args: str) -> None:
+    print(f"\n$ itcm {' '.join(args)}", flush=True)
+    if itcm(list(args)) != 0:
+        raise ItcmError(f"`itcm {' '.join(args)}` failed (see above)")
+
+
+def run_demo(out: Path, minutes: float, scenario: Path, shards: int) -> dict[str, Any]:
+    """Run the pipeline into `out`; returns the summary also written to `demo.json`."""
+    out.mkdir(parents=True, exist_ok=True)
+    files: dict[str, Any] = {"scene": render_scene(scene_settings(str(scenario)), out / "scene")}
+    sweep, itcm_map = out / "sweep", out / "map.itcm.npz"
+    _run("record", "--minutes", f"{minutes:g}", "--shards", str(shards), "--out", str(sweep))
+    _run(
+        "build",
+        str(sweep),
+        "--out",
+        str(itcm_map),
+        "--png",
+        str(out / "map.png"),
+        "--text",
+        str(out / "map.txt"),
+    )
+    plan = out / "plan.json"
+    _run(
+        "plan",
+        str(scenario),
+        "--map",
+        str(itcm_map),
+        "--png",
+        str(out / "plan.png"),
+        "--json",
+        str(plan),
+    )
+    result = json.loads(plan.read_text())["ts_itcm"]
+    task = make_task(load_task_settings(scenario), load_map(itcm_map).grid)
+    replays = {}
+    for name in ("best", "worst"):
+        d = result[name]["task"]
+        base = BasePose(d["x"], d["y"], d["yaw"], d["lift"], d["score"])
+        reaches = reach_position(base, task, 0)
+        k = min(range(len(reaches)), key=lambda i: reaches[i].position_error)
+        film = film_pick(
+            base, task, k, out / f"{name}_head_camera.mp4", out / f"{name}_overview.png"
+        )
+        replays[name] = {
+            "base_pose_task": d,
+            "reach_per_grasp_yaw_deg": {
+                f"{math.degrees(r.yaw):+.0f}": {
+                    "position_error_m": r.position_error,
+                    "orientation_error_deg": math.degrees(r.orientation_error),
+                }
+                for r in reaches
+            },
+            "filmed_grasp_yaw_deg": math.degrees(reaches[k].yaw),
+            "video": film.video,
+            "overview": film.overview,
+            "cup_rise_m": film.cup_rise,
+        }
+        print(
+            f"\n{name}: base ({d['x']:+.2f}, {d['y']:+.2f}) m, yaw {d['yaw_deg']:+.1f}°, "
+            f"score {d['score']:.3f}; grasp yaw {math.degrees(reaches[k].yaw):+.0f}° "
+            f"reached to {reaches[k].position_error * 1e3:.1f} mm, "
+            f"{math.degrees(reaches[k].orientation_error):.1f}°; cup lifted "
+            f"{film.cup_rise * 100:.1f} cm → {film.video}"
+        )
+    files["replay"] = replays
+    with atomic_path(out / "demo.json", ".json") as tmp:
+        tmp.write_text(json.dumps(files, indent=1) + "\n")
+    return files
+
+
+def add_demo_command(sub) -> None:
+    p = sub.add_parser(
+        "demo",
+        help="the whole pipeline on small defaults (what `make demo` runs)",
+        description="record → build → plan → replay on small defaults: a short sweep, "
+        "its ITCM, the paper's pick-and-place planned, and the best and worst base "
+        "pose filmed from the head camera. Writes PNGs, MP4s and JSON to --out.",
+    )
+    p.add_argument("--minutes", type=float, default=4.0, help="sweep duration [min] (default 4)")
+    p.add_argument(
+        "--scenario",
+        default=str(SCENARIOS / "pick_and_place.toml"),
+        help="task scenario (default: the paper's pick-and-place)",
+    )
+    p.add_argument(
+        "--shards",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="parallel recording shards (default: all cores)",
+    )
+    p.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
+    p.set_defaults(
+        func=lambda a: run_demo(Path(a.out), a.minutes, Path(a.scenario), a.shards) and 0
+    )
