@@ -1,0 +1,34 @@
+"""The MuJoCo testbed of the ITCM: scene, telemanipulation chain, recorder, replay.
+
+scene/physics (the TIAGo, gripper, table, cup) → master (the virtual pen) →
+controller/slave (whole-body differential IK on the simulated robot) → recorder
+(ROS 2 bags) → reach/film (a planned base pose tried in the scene).
+"""
+
+from sim.controller import ControllerSettings, WholeBodyController
+from sim.master import MasterDevice, MasterSettings, PenSamples
+from sim.physics import ROBOT_JOINTS, Physics
+from sim.reach import Reach, reach_position
+from sim.recorder import RecordSettings, record
+from sim.scene import SceneSettings, build_spec
+from sim.slave import Slave
+from sim.sweep import Sweep, SweepSettings
+
+__all__ = [
+    "ROBOT_JOINTS",
+    "ControllerSettings",
+    "MasterDevice",
+    "MasterSettings",
+    "PenSamples",
+    "Physics",
+    "Reach",
+    "RecordSettings",
+    "SceneSettings",
+    "Slave",
+    "Sweep",
+    "SweepSettings",
+    "WholeBodyController",
+    "build_spec",
+    "reach_position",
+    "record",
+]

@@ -17,21 +17,13 @@ from itcm.merge import merge_task
 from itcm.recording import load_recording
 from itcm.task import load_task_settings, make_task
 from sim.reach import reach_position
-from sim.recorder import RecordSettings, record
 from sim.scene import SceneSettings
 from tests.paths import SCENARIOS
 
 
 @pytest.fixture(scope="module")
-def planned(tmp_path_factory, kin):
-    out = tmp_path_factory.mktemp("pipeline") / "sweep"
-    record(
-        SceneSettings(),
-        RecordSettings(minutes=4.0, shards=2, master_log=False),
-        out,
-        show_progress=False,
-    )
-    rec = load_recording([out])
+def planned(sweep_bags, kin):
+    rec = load_recording([sweep_bags])
     itcm = build_map(rec.arm(), rec.lift(), kin, sources=rec.sources)
     settings = load_task_settings(SCENARIOS / "pick_and_place.toml")
     task = make_task(settings, itcm.grid)
