@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from itcm.arrays import readonly_copy
 from itcm.errors import InvalidSetting
 from itcm.grid import Grid
 
@@ -44,12 +45,6 @@ class MapMeta:
     settings: dict[str, Any] = field(default_factory=dict)
     centre_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
     centre_angle: float = 0.0
-
-
-def _readonly(a: np.ndarray, dtype: Any) -> np.ndarray:
-    a = np.array(a, dtype=dtype, copy=True)
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,10 +87,12 @@ class ItcmMap:
             raise InvalidSetting(
                 f"map T_tcp_base must be ({m}, 4, 4), got {np.shape(self.T_tcp_base)}"
             )
-        object.__setattr__(self, "cells", _readonly(cells[order], np.int64))
+        object.__setattr__(self, "cells", readonly_copy(cells[order], np.int64))
         for name, a in arrays.items():
-            object.__setattr__(self, name, _readonly(np.asarray(a)[order], np.float64))
-        object.__setattr__(self, "T_tcp_base", _readonly(np.asarray(self.T_tcp_base)[order], float))
+            object.__setattr__(self, name, readonly_copy(np.asarray(a)[order], np.float64))
+        object.__setattr__(
+            self, "T_tcp_base", readonly_copy(np.asarray(self.T_tcp_base)[order], float)
+        )
 
     def __len__(self) -> int:
         return int(self.cells.shape[0])

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from itcm.arrays import readonly_copy
 from itcm.errors import GridMismatch, InvalidSetting, NoFeasibleBase
 from itcm.map import ItcmMap
 from itcm.task import KeepOut, Task, wrap_angle
@@ -75,12 +76,6 @@ def task_unkeys(keys: np.ndarray) -> np.ndarray:
     return ((keys[:, None] >> (_BITS * np.arange(3, -1, -1))) & _MASK) - _OFFSET
 
 
-def _readonly(a: np.ndarray, dtype: type) -> np.ndarray:
-    a = np.array(a, dtype=dtype, copy=True)
-    a.flags.writeable = False
-    return a
-
-
 @dataclass(frozen=True, eq=False)
 class CellScores:
     """A set of task-frame base cells with a score each.
@@ -94,8 +89,8 @@ class CellScores:
     score: np.ndarray
 
     def __post_init__(self) -> None:
-        keys = _readonly(self.keys, np.int64).reshape(-1)
-        score = _readonly(self.score, np.float64).reshape(-1)
+        keys = readonly_copy(self.keys, np.int64).reshape(-1)
+        score = readonly_copy(self.score, np.float64).reshape(-1)
         if keys.shape != score.shape:
             raise InvalidSetting(f"{keys.size} keys but {score.size} scores")
         if np.any(np.diff(keys) <= 0):
@@ -226,16 +221,16 @@ class TaskMap:
     map_cells: int
 
     def __post_init__(self) -> None:
-        cells = _readonly(self.cells, np.int64).reshape(-1, 4)
+        cells = readonly_copy(self.cells, np.int64).reshape(-1, 4)
         if cells.shape[0] == 0 or np.shape(self.score) != (cells.shape[0],):
             raise InvalidSetting(
                 f"a task map needs N ≥ 1 cells and N scores, got {cells.shape[0]} and "
                 f"{np.shape(self.score)}"
             )
         object.__setattr__(self, "cells", cells)
-        object.__setattr__(self, "score", _readonly(self.score, np.float64))
+        object.__setattr__(self, "score", readonly_copy(self.score, np.float64))
         object.__setattr__(
-            self, "T_world_task", _readonly(check_floor_pose(self.T_world_task), float)
+            self, "T_world_task", readonly_copy(check_floor_pose(self.T_world_task), float)
         )
 
     def __len__(self) -> int:

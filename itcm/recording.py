@@ -30,6 +30,7 @@ from rosbags.rosbag2 import ReaderError as Ros2ReaderError
 from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, TypesysError, get_typestore
 
+from itcm.arrays import readonly_copy
 from itcm.atomic import atomic_path
 from itcm.errors import InvalidRecording, InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, LIFT_JOINT
@@ -56,11 +57,6 @@ _BAG_ERRORS = (
     OSError,
     ValueError,
 )
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
-    return a
 
 
 def _when(stamps: np.ndarray, i: int) -> str:
@@ -108,7 +104,7 @@ class Recording:
             raise InvalidRecording(f"{where}: joint names must be non-empty strings: {names!r}")
         if len(set(names)) != len(names):
             raise InvalidRecording(f"{where}: joint names are not unique: {names!r}")
-        positions = np.array(self.positions, dtype=np.float64)
+        positions = np.asarray(self.positions, dtype=np.float64)
         stamps = np.asarray(self.stamps)
         if positions.ndim != 2 or positions.shape[1] != len(names):
             raise InvalidRecording(
@@ -121,10 +117,10 @@ class Recording:
             )
         if positions.shape[0] == 0:
             raise InvalidRecording(f"{where}: the recording is empty (no samples)")
-        stamps = np.array(stamps, dtype=np.int64)
+        stamps = readonly_copy(stamps, np.int64)
         _check_finite(positions, names, stamps, where)
-        object.__setattr__(self, "positions", _readonly(positions))
-        object.__setattr__(self, "stamps", _readonly(stamps))
+        object.__setattr__(self, "positions", readonly_copy(positions))
+        object.__setattr__(self, "stamps", stamps)
 
     def _where(self) -> str:
         return ", ".join(self.sources) or "recording"

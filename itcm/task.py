@@ -40,6 +40,7 @@ from typing import Literal
 
 import numpy as np
 
+from itcm.arrays import readonly_copy
 from itcm.errors import InvalidSetting
 from itcm.grid import Grid
 from itcm.settings import from_dict, load_toml
@@ -260,9 +261,7 @@ class TaskPosition:
         ):
             a = getattr(self, name)
             if a is not None:
-                a = np.array(a, float)
-                a.flags.writeable = False
-                object.__setattr__(self, name, a)
+                object.__setattr__(self, name, readonly_copy(a, float))
 
     def __len__(self) -> int:
         return int(self.T_task_tcp.shape[0])
