@@ -8,6 +8,7 @@ subcommand a user would type; every file lands in one output folder.
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
@@ -98,7 +99,12 @@ def run_demo(out: Path, minutes: float, scenario: Path, shards: int) -> dict[str
     return files
 
 
-def add_demo_command(sub) -> None:
+def _demo(args: argparse.Namespace) -> int:
+    run_demo(Path(args.out), args.minutes, Path(args.scenario), args.shards)
+    return 0
+
+
+def add_demo_command(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "demo",
         help="the whole pipeline on small defaults (what `make demo` runs)",
@@ -119,6 +125,4 @@ def add_demo_command(sub) -> None:
         help="parallel recording shards (default: all cores)",
     )
     p.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
-    p.set_defaults(
-        func=lambda a: run_demo(Path(a.out), a.minutes, Path(a.scenario), a.shards) and 0
-    )
+    p.set_defaults(func=_demo)

@@ -13,6 +13,7 @@ import dataclasses
 import multiprocessing as mp
 import os
 import queue
+import shutil
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -156,8 +157,15 @@ def shard_paths(out: Path, shards: int) -> list[Path]:
 def record(
     scene: SceneSettings, settings: RecordSettings, out: Path, show_progress: bool = True
 ) -> list[ShardResult]:
-    """Record the whole sweep; shards run in parallel processes on the local cores."""
+    """Record the whole sweep; shards run in parallel processes on the local cores.
+
+    Shard bags of an earlier recording at `out` that this one would not overwrite
+    are removed first, so the folder never mixes two recordings.
+    """
     paths = shard_paths(Path(out), settings.shards)
+    if settings.shards > 1 and Path(out).is_dir():
+        for stale in set(Path(out).glob("shard_*")) - set(paths):
+            shutil.rmtree(stale)
     bar = tqdm(
         total=settings.duration,
         unit="sim s",
