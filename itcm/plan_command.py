@@ -48,6 +48,13 @@ def summary(itcm_map: ItcmMap, task: Task, tm: TaskMap) -> str:
             + ", ".join(f"{a} {lo[i]:+.2f} … {hi[i]:+.2f} m" for i, a in enumerate("xyz")),
             f"task: {task.kind}, {len(task.positions)} positions, {task.n_poses} TCP poses, "
             f"snapped by at most {dxyz * 100:.1f} cm and {math.degrees(dyaw):.1f} deg",
+            *[
+                f"  position {i}: grasp yaws left out "
+                + ", ".join(f"{math.degrees(a):+.0f}" for a in p.left_out_yaws)
+                + " deg (they would hit the door or put the wrist on a table)"
+                for i, p in enumerate(task.positions)
+                if p.left_out_yaws.size
+            ],
             f"TS-ITCM: {len(tm)} base cells",
             _pose_line("best (task)", tm.best),
             _pose_line("best (world)", tm.best_world),

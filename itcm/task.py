@@ -41,7 +41,7 @@ from typing import Literal
 import numpy as np
 
 from itcm.arrays import readonly_copy
-from itcm.errors import InvalidSetting
+from itcm.errors import InvalidSetting, NoFeasibleBase
 from itcm.grid import Grid
 from itcm.settings import from_dict, load_toml
 
@@ -156,16 +156,31 @@ class WorldPose:
 
 @dataclass(frozen=True)
 class KeepOut:
-    """A floor rectangle the base must not overlap (a table), in the task frame [m]."""
+    """A table: a floor rectangle the base must not overlap, in the task frame [m].
+
+    With `top` (the table top's height [m]) it also blocks the arm: a grasp whose
+    wrist would pass over the rectangle lower than `top + wrist_radius` is left
+    out of the task (see `TaskSettings`).
+    """
 
     xy_min: tuple[float, float]
     xy_max: tuple[float, float]
+    top: float | None = None
 
     def __post_init__(self) -> None:
         if not (self.xy_min[0] < self.xy_max[0] and self.xy_min[1] < self.xy_max[1]):
             raise InvalidSetting(
                 f"keep_out needs xy_min < xy_max, got {self.xy_min}, {self.xy_max}"
             )
+
+    def covers(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """(…) whether points (x, y) lie over the rectangle."""
+        return (
+            (self.xy_min[0] <= x)
+            & (x <= self.xy_max[0])
+            & (self.xy_min[1] <= y)
+            & (y <= self.xy_max[1])
+        )
 
     def clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """(N,) distance [m] of points (x, y) (N,) to the rectangle (0 inside)."""
@@ -190,9 +205,16 @@ class TaskSettings:
             (0: no pre-grasp).
         world: pose of the task frame in the world (identity: the testbed's world
             frame is the task frame).
-        keep_out: floor rectangles (tables) the base footprint must not overlap.
+        keep_out: floor rectangles (tables) the base footprint must not overlap;
+            those with a `top` also leave out grasps that would put the wrist on it.
         base_radius: radius [m] of the base footprint (the PMB2 base: 0.27 m, plus
             a margin).
+        wrist_offset, wrist_length: the part of the arm behind a level TCP that
+            stays at the TCP's height, from `wrist_offset` to `wrist_offset +
+            wrist_length` [m] back along the approach (the TIAGo's arm_tool_link and
+            wrist housing).
+        wrist_radius: the wrist's radius [m]: a grasp whose TCP lies less than this
+            above a table top must not have the wrist over the table.
     """
 
     kind: Literal["pick_and_place", "linear", "curved"] = "pick_and_place"
@@ -205,10 +227,14 @@ class TaskSettings:
     world: WorldPose = field(default_factory=WorldPose)
     keep_out: tuple[KeepOut, ...] = ()
     base_radius: float = 0.30
+    wrist_offset: float = 0.12
+    wrist_length: float = 0.15
+    wrist_radius: float = 0.06
 
     def __post_init__(self) -> None:
-        if not self.base_radius >= 0:
-            raise InvalidSetting(f"task.base_radius must be ≥ 0 m, got {self.base_radius}")
+        for name in ("base_radius", "wrist_offset", "wrist_length", "wrist_radius"):
+            if not getattr(self, name) >= 0:
+                raise InvalidSetting(f"task.{name} must be ≥ 0 m, got {getattr(self, name)}")
         if not (math.isfinite(self.height) and self.height > 0):
             raise InvalidSetting(f"task.height must be > 0 m, got {self.height}")
         if not self.grasp_yaws_deg:
@@ -480,6 +506,21 @@ def _check_door(door: CurvedSettings) -> None:
         )
 
 
+def wrist_hits_table(
+    target: np.ndarray, yaws: np.ndarray, settings: TaskSettings, samples: int = 16
+) -> np.ndarray:
+    """(K,) whether a level grasp at `target` (3,) [m] with approach yaws (K,) [rad]
+    would put the wrist on a table of `settings.keep_out` (one with a `top`)."""
+    hit = np.zeros(yaws.shape, bool)
+    back = settings.wrist_offset + np.linspace(0.0, settings.wrist_length, samples)
+    x = target[0] - np.cos(yaws)[:, None] * back
+    y = target[1] - np.sin(yaws)[:, None] * back
+    for table in settings.keep_out:
+        if table.top is not None and target[2] - table.top < settings.wrist_radius:
+            hit |= table.covers(x, y).any(axis=1)
+    return hit
+
+
 def make_task(settings: TaskSettings, grid: Grid) -> Task:
     """The task of `settings` on the grid of a map (`grid`: its step and rot_step)."""
     h = settings.height
@@ -509,6 +550,19 @@ def make_task(settings: TaskSettings, grid: Grid) -> Task:
         ]
         yaws = [grasps[~hit] for hit in hits]
         left_out = [grasps[hit] for hit in hits]
+    if any(t.top is not None for t in settings.keep_out):
+        hits = [wrist_hits_table(t, y, settings) for t, y in zip(targets, yaws, strict=True)]
+        left_out = [
+            np.concatenate([[] if left_out is None else left_out[i], y[hit]])
+            for i, (y, hit) in enumerate(zip(yaws, hits, strict=True))
+        ]
+        yaws = [y[~hit] for y, hit in zip(yaws, hits, strict=True)]
+        empty = [i for i, y in enumerate(yaws) if y.size == 0]
+        if empty:
+            raise NoFeasibleBase(
+                f"{settings.kind} task: every grasp orientation of position {empty[0]} at "
+                f"{np.round(targets[empty[0]], 3).tolist()} m puts the wrist on a table"
+            )
     return task_from_targets(
         targets,
         yaws,

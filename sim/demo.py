@@ -67,17 +67,19 @@ def run_demo(out: Path, minutes: float, scenario: Path, shards: int) -> dict[str
     for name in ("best", "worst"):
         d = result[name]["task"]
         base = BasePose(d["x"], d["y"], d["yaw"], d["lift"], d["score"])
-        reaches = reach_position(base, task, 0)
-        k = min(range(len(reaches)), key=lambda i: reaches[i].position_error)
-        film = film_pick(
-            base, task, k, out / f"{name}_head_camera.mp4", out / f"{name}_overview.png"
+        reaches = reach_position(base, task, 0, pick=True)
+        k = max(
+            range(len(reaches)), key=lambda i: (reaches[i].cup_rise, -reaches[i].position_error)
         )
+        video, overview = out / f"{name}_head_camera.mp4", out / f"{name}_overview.png"
+        film = film_pick(base, task, k, video, overview)
         replays[name] = {
             "base_pose_task": d,
             "reach_per_grasp_yaw_deg": {
                 f"{math.degrees(r.yaw):+.0f}": {
                     "position_error_m": r.position_error,
                     "orientation_error_deg": math.degrees(r.orientation_error),
+                    "cup_rise_m": r.cup_rise,
                 }
                 for r in reaches
             },

@@ -1,15 +1,17 @@
-"""Check a planned base pose in the simulator: can the arm reach the task from there?
+"""Try a planned base pose in the simulator: can the robot reach, and pick, from there?
 
 The robot is put at the base pose (with the lift the plan asks for) in the full
-scene, and the whole-body controller drives the TCP to each grasp orientation of a
-task position: first the pre-grasp, then the grasp. The TCP error measured in the
-physics (not in the controller's model) says whether the pose was reachable.
+scene with the table and cup. The whole-body controller then drives the TCP like an
+operator would: above the pre-grasp (clear of the table top), down to the
+pre-grasp, in to the grasp; for a pick the gripper then closes and lifts. Errors
+are measured on the simulated robot, not on the controller's model.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,18 +23,82 @@ from sim.physics import Physics
 from sim.scene import SceneSettings
 from sim.slave import Slave
 
+OPEN, CLOSED = 0.05, 0.0  # finger openings [m]
+
+
+@dataclass(frozen=True)
+class Phase:
+    """A move of the scripted operator: goal `T_base_goal` (4, 4), duration [s], fingers [m]."""
+
+    name: str
+    T_base_goal: np.ndarray
+    seconds: float
+    opening: float
+
 
 @dataclass(frozen=True)
 class Reach:
-    """Outcome at one TCP goal: errors [m], [rad] measured in the physics."""
+    """Outcome at one grasp: TCP errors [m], [rad] at the grasp; cup rise [m] if picked."""
 
     position: int
     yaw: float
     position_error: float
     orientation_error: float
+    cup_rise: float = 0.0
 
     def reached(self, tolerance: float = 0.01, angle: float = math.radians(2.0)) -> bool:
         return self.position_error <= tolerance and self.orientation_error <= angle
+
+
+def approach_phases(
+    T_base_task: np.ndarray, task: Task, position: int, k: int, clearance: float, seconds: float
+) -> list[Phase]:
+    """Above the pre-grasp by `clearance` [m], the pre-grasp, the grasp of yaw index k."""
+    here = task.positions[position]
+    T_grasp = T_base_task @ here.T_task_tcp[k]
+    T_pre = T_base_task @ here.T_task_pre[k] if here.T_task_pre is not None else T_grasp
+    T_above = T_pre.copy()
+    T_above[2, 3] += clearance
+    return [
+        Phase("above", T_above, seconds, OPEN),
+        Phase("pre-grasp", T_pre, seconds, OPEN),
+        Phase("grasp", T_grasp, seconds, OPEN),
+    ]
+
+
+def pick_phases(approach: list[Phase], lift_height: float) -> list[Phase]:
+    """The approach, then close the gripper and lift the TCP by `lift_height` [m]."""
+    T_grasp = approach[-1].T_base_goal
+    T_up = T_grasp.copy()
+    T_up[2, 3] += lift_height
+    return [*approach, Phase("close", T_grasp, 1.0, CLOSED), Phase("lift", T_up, 2.0, CLOSED)]
+
+
+def run_phases(
+    slave: Slave, phases: list[Phase], on_period: Callable[[], None] | None = None
+) -> dict[str, tuple[float, float]]:
+    """Drive through `phases`; the TCP error ([m], [rad]) at the end of each, by name.
+
+    `on_period`, if given, is called after every control period (e.g. to film).
+    """
+    errors = {}
+    for phase in phases:
+        slave.physics.set_gripper(phase.opening, teleport=False)
+        for _ in range(round(phase.seconds / slave.controller.dt)):
+            slave.step(phase.T_base_goal)
+            if on_period is not None:
+                on_period()
+        errors[phase.name] = slave.tcp_error(phase.T_base_goal)
+    return errors
+
+
+def physics_at(base: BasePose, scene: SceneSettings | None, T_world_task: np.ndarray) -> Physics:
+    """The scene with the robot at `base` (task frame) and the lift it asks for."""
+    world = base.expressed_in(T_world_task)
+    scene = dataclasses.replace(
+        scene or SceneSettings(), base_pose=(world.x, world.y, world.yaw), lift=base.lift
+    )
+    return Physics(scene)
 
 
 def reach_position(
@@ -43,6 +109,9 @@ def reach_position(
     scene: SceneSettings | None = None,
     controller: ControllerSettings | None = None,
     seconds: float = 2.0,
+    clearance: float = 0.15,
+    pick: bool = False,
+    lift_height: float = 0.10,
 ) -> list[Reach]:
     """Drive to every grasp orientation of `task.positions[position]` from `base`.
 
@@ -51,29 +120,29 @@ def reach_position(
         task: the task (TCP poses in the task frame).
         T_world_task: (4, 4) task frame in the world; identity: the testbed's world.
         scene: scene settings; the base pose and lift are replaced by `base`'s.
-        seconds: time allowed for the pre-grasp and again for the grasp [s].
+        seconds: time allowed for each move of the approach [s].
+        clearance: height [m] above the pre-grasp where the approach starts.
+        pick: also close the gripper and lift by `lift_height` [m]; the cup's rise
+            is reported.
 
     Returns:
         One `Reach` per orientation, errors measured at the grasp pose.
     """
     T_world_task = np.eye(4) if T_world_task is None else T_world_task
-    world = base.expressed_in(T_world_task)
-    scene = dataclasses.replace(
-        scene or SceneSettings(), base_pose=(world.x, world.y, world.yaw), lift=base.lift
-    )
-    physics = Physics(scene)
-    T_task_base = base.matrix()
-    here = task.positions[position]
+    physics = physics_at(base, scene, T_world_task)
+    T_base_task = np.linalg.inv(base.matrix())
     results = []
     try:
-        T_base_task = np.linalg.inv(T_task_base)
-        for k, yaw in enumerate(here.yaws):
+        for k, yaw in enumerate(task.positions[position].yaws):
             physics.reset()
             slave = Slave(physics, controller)
-            if here.T_task_pre is not None:
-                slave.hold(T_base_task @ here.T_task_pre[k], seconds)
-            err = slave.hold(T_base_task @ here.T_task_tcp[k], seconds)
-            results.append(Reach(position, float(yaw), *err))
+            phases = approach_phases(T_base_task, task, position, k, clearance, seconds)
+            if pick:
+                phases = pick_phases(phases, lift_height)
+            cup_z = physics.cup_pose()[2, 3] if physics.settings.furniture else 0.0
+            errors = run_phases(slave, phases)
+            rise = physics.cup_pose()[2, 3] - cup_z if physics.settings.furniture else 0.0
+            results.append(Reach(position, float(yaw), *errors["grasp"], float(rise)))
     finally:
         physics.close()
     return results

@@ -1,9 +1,10 @@
 """Record → build → plan → reach: a map from our own recording plans the paper's task.
 
 The map is built from a short simulated sweep (the chain as it really behaves),
-merged for the paper's pick-and-place task with the table kept clear of the base,
-and the best base pose is then tried in the simulator: the whole-body controller
-drives the arm from its home posture to the pre-grasp and grasp of each position.
+merged for the paper's pick-and-place task with the table kept clear of the base
+(and the grasps that would put the wrist on the table left out), and the best base
+pose is then tried in the simulator: the whole-body controller drives the arm from
+its home posture to the grasp, and picks the cup.
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ from itcm.merge import merge_task
 from itcm.recording import load_recording
 from itcm.task import load_task_settings, make_task
 from sim.reach import reach_position
-from sim.scene import SceneSettings
 from tests.paths import SCENARIOS
 
 
@@ -40,7 +40,7 @@ def planned(sweep_bags, kin):
 def test_the_paper_task_has_feasible_base_poses(planned):
     itcm, task, task_map = planned
     assert len(itcm) > 1000
-    assert len(task.positions) == 2 and task.n_poses == 12
+    assert len(task.positions) == 2 and task.n_poses == 4  # frontal grasps (the table)
     assert 0 < len(task_map) < len(itcm)
     best, worst = task_map.best, task_map.worst
     assert best.score > worst.score
@@ -48,12 +48,10 @@ def test_the_paper_task_has_feasible_base_poses(planned):
     assert best.x <= -0.10 - 0.30 + 1e-9
 
 
-def test_the_robot_reaches_every_position_from_the_best_pose(planned):
-    """In free space, as recorded: from the best cell's centre the controller brings
-    the TCP to a grasp orientation of each position within 1 cm and 2°."""
+def test_the_robot_picks_the_cup_from_the_best_pose(planned):
+    """In the scene with the table and the cup: from above the pre-grasp, down, in,
+    close, lift 10 cm; some grasp orientation of the pick lifts the cup."""
     _, task, task_map = planned
-    best = task_map.best
-    for position in range(len(task.positions)):
-        reaches = reach_position(best, task, position, scene=SceneSettings(furniture=False))
-        done = [r for r in reaches if r.reached(0.01, math.radians(2.0))]
-        assert done, (position, reaches)
+    reaches = reach_position(task_map.best, task, 0, pick=True)
+    picked = [r for r in reaches if r.reached(0.01, math.radians(2.0)) and r.cup_rise > 0.09]
+    assert picked, reaches

@@ -72,7 +72,7 @@ def test_plan_prints_and_writes_the_result(tmp_path, capsys):
     assert data["ts_itcm"]["best"]["task"] == pytest.approx(tm.best.as_dict())
     world = data["ts_itcm"]["best"]["world"]
     assert world["x"] == pytest.approx(tm.best.x + 1.5) and world["y"] == pytest.approx(tm.best.y)
-    assert data["task"]["n_poses"] == 12 and data["map"]["cells"] == len(itcm)
+    assert data["task"]["n_poses"] == 4 and data["map"]["cells"] == len(itcm)
 
 
 def test_plan_without_a_common_base_is_a_clear_error(tmp_path, capsys):

@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from itcm.errors import InvalidSetting
+from itcm.errors import InvalidSetting, NoFeasibleBase
 from itcm.grid import Grid
 from itcm.task import (
     CurvedSettings,
+    KeepOut,
     LinearSettings,
     TaskSettings,
     approach_hits_door,
@@ -18,6 +20,7 @@ from itcm.task import (
     make_task,
     pose_xy_yaw,
     task_from_targets,
+    wrist_hits_table,
 )
 from tests.paths import SCENARIOS
 
@@ -194,8 +197,31 @@ def test_loader_reads_only_the_task_table(tmp_path):
 
 def test_scenarios_make_their_tasks():
     pp = make_task(load_task_settings(SCENARIOS / "pick_and_place.toml"), GRID)
-    assert pp.n_poses == 12 and pp.positions[1].T_task_tcp[0, 1, 3] == pytest.approx(-0.15)
+    # The testbed's table leaves the frontal grasp only (the side grasps' wrist is on it).
+    assert pp.n_poses == 4 and pp.positions[1].T_task_tcp[0, 1, 3] == pytest.approx(-0.15)
+    for position in pp.positions:
+        np.testing.assert_allclose(np.sort(position.left_out_yaws), np.radians([-90.0, 90.0]))
     door = make_task(load_task_settings(SCENARIOS / "door.toml"), GRID)
     assert len(door.positions) == 4
     drawer = make_task(load_task_settings(SCENARIOS / "drawer.toml"), GRID)
     np.testing.assert_allclose(_xy(drawer)[:, 0], [0, -0.1, -0.2, -0.3], atol=1e-12)
+
+
+def test_grasps_that_put_the_wrist_on_the_table_are_left_out():
+    table = KeepOut(xy_min=(-0.10, -0.45), xy_max=(0.40, 0.30), top=0.37)
+    settings = TaskSettings(keep_out=(table,))
+    yaws = np.radians([0.0, 90.0, -90.0, 180.0])
+    # Cup 10 cm behind the edge, TCP 4 cm above the top: the wrist lies 0.12–0.27 m
+    # behind the TCP, off the table only for the frontal grasp (x from -0.12 to -0.27).
+    hit = wrist_hits_table(np.array([0.0, 0.0, 0.41]), yaws, settings)
+    np.testing.assert_array_equal(hit, [False, True, True, True])
+    high = wrist_hits_table(np.array([0.0, 0.0, 0.50]), yaws, settings)
+    np.testing.assert_array_equal(high, [False] * 4)  # 13 cm above the top: all clear
+    flat = TaskSettings(keep_out=(KeepOut(xy_min=(-0.10, -0.45), xy_max=(0.40, 0.30)),))
+    assert not wrist_hits_table(np.array([0.0, 0.0, 0.41]), yaws, flat).any()
+    task = make_task(settings, GRID)
+    for position in task.positions:
+        np.testing.assert_allclose(position.yaws, [0.0])
+        np.testing.assert_allclose(np.sort(position.left_out_yaws), np.radians([-90.0, 90.0]))
+    with pytest.raises(NoFeasibleBase, match="wrist on a table"):
+        make_task(dataclasses.replace(settings, grasp_yaws_deg=(90.0,)), GRID)
