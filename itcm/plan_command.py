@@ -151,7 +151,7 @@ def run_plan(args: argparse.Namespace) -> int:
     stem = f"{map_path.stem}.{scenario.stem}.plan"
     png = Path(args.png) if args.png else map_path.with_name(stem + ".png")
     out = Path(args.json) if args.json else map_path.with_name(stem + ".json")
-    plot_task_map(tm, task, png)
+    plot_task_map(tm, task, png, keep_out=settings.keep_out)
     data = result_json(scenario, map_path, itcm_map, task, settings, tm)
     data["png"] = str(png)
     with atomic_path(out, suffix=".json") as tmp:

@@ -7,6 +7,7 @@ the task frame, axes in metres with equal aspect.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -15,10 +16,11 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.collections import LineCollection
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 
 from itcm.atomic import atomic_path
 from itcm.merge import BasePose, TaskMap
-from itcm.task import Task
+from itcm.task import KeepOut, Task
 
 
 def _arrow(ax, pose: BasePose, length: float, **style) -> None:
@@ -38,14 +40,15 @@ def plot_task_map(
     title: str | None = None,
     size_px: tuple[int, int] = (900, 750),
     dpi: int = 100,
+    keep_out: Sequence[KeepOut] = (),
 ) -> Path:
     """Write a top-down PNG of `task_map` and `task` to `path` (atomically); returns it.
 
     Each base pose is a short line from its position along the robot's forward (x)
     direction, coloured by score; the TCP positions of the task are dots with an arrow
     per grasp along its approach (ending at the TCP), pre-grasps are rings; the best
-    pose is a star with a thick arrow, the worst a cross. The picture is `size_px`
-    (width, height) pixels.
+    pose is a star with a thick arrow, the worst a cross; `keep_out` areas (tables)
+    are grey. The picture is `size_px` (width, height) pixels.
     """
     path = Path(path)
     fig = Figure(figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi)
@@ -91,6 +94,18 @@ def plot_task_map(
                 label="pre-grasp" if i == 0 else None,
             )
         ax.annotate(str(i), p[0, :2], textcoords="offset points", xytext=(5, 5), color="tab:red")
+
+    for i, box in enumerate(keep_out):
+        ax.add_patch(
+            Rectangle(
+                box.xy_min,
+                box.xy_max[0] - box.xy_min[0],
+                box.xy_max[1] - box.xy_min[1],
+                color="0.8",
+                zorder=0,
+                label="keep-out (table)" if i == 0 else None,
+            )
+        )
 
     best, worst = task_map.best, task_map.worst
     ax.plot(best.x, best.y, "*", color="tab:orange", mec="k", ms=16, label="best")
