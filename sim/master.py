@@ -75,6 +75,16 @@ class PenSamples:
     coupled: np.ndarray
     gripper: np.ndarray
 
+    def at(self, index: slice | np.ndarray) -> PenSamples:
+        """The samples at `index` (a slice or index array), as a new `PenSamples`."""
+        return PenSamples(
+            t=self.t[index],
+            position=self.position[index],
+            rpy=self.rpy[index],
+            coupled=self.coupled[index],
+            gripper=self.gripper[index],
+        )
+
     def poses(self) -> np.ndarray:
         """`T_m_pen` (N, 4, 4)."""
         T = np.tile(np.eye(4), (len(self.t), 1, 1))
@@ -95,6 +105,18 @@ class MasterDevice:
         rpy = np.array(rpy, float)
         rpy[..., 2] = np.clip(rpy[..., 2], *self.settings.yaw_limits)
         return np.clip(position, -h, h), rpy
+
+    def goals(self, pen: PenSamples, hold: np.ndarray) -> np.ndarray:
+        """Slave goals (N, 4, 4) of pen samples, with the coupling button as a clutch.
+
+        While coupled the goal is the mapped pen pose; while uncoupled the slave holds
+        the last coupled goal (or `hold` (4, 4), e.g. its current TCP pose, before the
+        first coupled sample), so moving the pen uncoupled moves nothing.
+        """
+        mapped = self.goal(pen.position, pen.rpy)
+        last = np.maximum.accumulate(np.where(pen.coupled, np.arange(len(pen.t)), -1))
+        out = np.where((last >= 0)[:, None, None], mapped[np.maximum(last, 0)], hold)
+        return out
 
     def goal(self, position: np.ndarray, rpy: np.ndarray) -> np.ndarray:
         """Slave goals `T_base_goal` (N, 4, 4) of pen positions (N, 3) and angles (N, 3)."""

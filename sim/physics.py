@@ -17,6 +17,7 @@ from sim.scene import (
     BASE_JOINTS,
     GRIPPER_ACTUATOR,
     GRIPPER_JOINTS,
+    GRIPPER_OPEN,
     HEAD_CAMERA,
     SceneSettings,
     build_spec,
@@ -103,7 +104,7 @@ class Physics:
         mujoco.mj_resetData(self.model, self.data)
         self.set_base_pose(s.initial_base_pose)
         self.set_joints({LIFT_JOINT: s.lift, **dict(zip(ARM_JOINTS, s.arm_home, strict=True))})
-        self.set_gripper(0.05)
+        self.set_gripper(GRIPPER_OPEN)
         mujoco.mj_forward(self.model, self.data)
         if s.head is None:
             self.look_at(np.array([*s.pick_xy, s.table.height if s.furniture else 0.0]))

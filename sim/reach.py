@@ -20,10 +20,8 @@ from itcm.merge import BasePose
 from itcm.task import Task
 from sim.controller import ControllerSettings
 from sim.physics import Physics
-from sim.scene import SceneSettings
+from sim.scene import GRIPPER_CLOSED, GRIPPER_OPEN, SceneSettings
 from sim.slave import Slave
-
-OPEN, CLOSED = 0.05, 0.0  # finger openings [m]
 
 
 @dataclass(frozen=True)
@@ -60,9 +58,9 @@ def approach_phases(
     T_above = T_pre.copy()
     T_above[2, 3] += clearance
     return [
-        Phase("above", T_above, seconds, OPEN),
-        Phase("pre-grasp", T_pre, seconds, OPEN),
-        Phase("grasp", T_grasp, seconds, OPEN),
+        Phase("above", T_above, seconds, GRIPPER_OPEN),
+        Phase("pre-grasp", T_pre, seconds, GRIPPER_OPEN),
+        Phase("grasp", T_grasp, seconds, GRIPPER_OPEN),
     ]
 
 
@@ -71,7 +69,11 @@ def pick_phases(approach: list[Phase], lift_height: float) -> list[Phase]:
     T_grasp = approach[-1].T_base_goal
     T_up = T_grasp.copy()
     T_up[2, 3] += lift_height
-    return [*approach, Phase("close", T_grasp, 1.0, CLOSED), Phase("lift", T_up, 2.0, CLOSED)]
+    return [
+        *approach,
+        Phase("close", T_grasp, 1.0, GRIPPER_CLOSED),
+        Phase("lift", T_up, 2.0, GRIPPER_CLOSED),
+    ]
 
 
 def run_phases(

@@ -28,7 +28,7 @@ from itcm.errors import InvalidSetting
 from sim.controller import ControllerSettings
 from sim.master import MasterDevice, MasterSettings
 from sim.physics import ROBOT_JOINTS, Physics
-from sim.scene import SceneSettings
+from sim.scene import GRIPPER_CLOSED, GRIPPER_OPEN, SceneSettings
 from sim.slave import Slave
 from sim.sweep import Sweep, SweepSettings
 
@@ -123,14 +123,20 @@ def record_shard(
     periods = round((end - start) / dt)
     chunk = max(1, round(record.controller.rate_hz))  # pen evaluated one second at a time
     n_js = n_master = 0
+    hold = physics.in_base(physics.tcp_pose())  # the slave's goal until first coupled
     with BagWriter(path, ROBOT_JOINTS) as bag:
         for first in range(0, periods, chunk):
             count = min(chunk, periods - first)
             t = start + (first + np.arange(count * per_period) / per_period) * dt
             pen = sweep.pen(t)
-            goals = device.goal(pen.position[::per_period], pen.rpy[::per_period])
+            at_control = pen.at(slice(None, None, per_period))
+            goals = device.goals(at_control, hold)
+            hold = goals[-1]
             T_pen = pen.poses() if record.master_log else None
             for k in range(count):
+                physics.set_gripper(
+                    GRIPPER_CLOSED if at_control.gripper[k] else GRIPPER_OPEN, teleport=False
+                )
                 slave.step(goals[k])
                 stamp_ns = round((start + (first + k + 1) * dt) * 1e9)
                 if (first + k + 1) % js_every == 0:

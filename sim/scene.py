@@ -28,6 +28,7 @@ ASSETS = Path(__file__).resolve().parent.parent / "assets"
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 GRIPPER_JOINTS = ("gripper_left_finger_joint", "gripper_right_finger_joint")
 GRIPPER_ACTUATOR = "gripper_fingers"
+GRIPPER_OPEN, GRIPPER_CLOSED = 0.05, 0.0  # finger openings [m] (assets/gripper.xml's range)
 HEAD_CAMERA = "head_camera"
 
 
