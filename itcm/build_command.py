@@ -25,7 +25,7 @@ from itcm.builder import BuildSettings, build_map
 from itcm.errors import InvalidSetting
 from itcm.map import ItcmMap
 from itcm.mapfile import export_text, load_map, save_map
-from itcm.recording import load_recording
+from itcm.recording import expand_paths, load_recording
 from itcm.robot import RobotSettings, TiagoKinematics
 from itcm.settings import from_dict, load_toml
 
@@ -147,9 +147,13 @@ def build_and_write(
 
 def run_build(args: argparse.Namespace) -> int:
     settings, robot = load_scenario(args.scenario)
-    _stage(f"reading {len(args.bags)} recording(s)")
-    recording = load_recording([Path(b) for b in args.bags])
-    _stage(f"building the map from {len(recording)} samples")
+    paths = expand_paths(args.bags)
+    _stage(f"reading {len(paths)} recording(s)")
+    recording = load_recording(paths)
+    _stage(
+        f"building the map from {len(recording)} samples "
+        f"({recording.duration_s / 60:.1f} min of recording)"
+    )
     itcm_map, seconds = build_and_write(
         recording.arm(),
         recording.lift(),
