@@ -5,8 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-pytest.importorskip("itcm.recording")
-
 from itcm.build_command import build_and_write, load_scenario
 from itcm.builder import BuildSettings, build_map
 from itcm.cli import main
