@@ -11,7 +11,7 @@ import math
 import mujoco
 import numpy as np
 
-from itcm.errors import UnknownName
+from itcm.errors import InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, CAMERA_FRAME, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME
 from sim.scene import (
     BASE_JOINTS,
@@ -139,7 +139,7 @@ class Physics:
         for name, value in values.items():
             value = float(value)
             if not math.isfinite(value):
-                raise ValueError(f"joint {name!r}: value {value} is not finite")
+                raise InvalidSetting(f"joint {name!r}: value {value} is not finite")
             adr = self.qpos_address(name)
             self.data.qpos[adr] = value
             self.data.qvel[self._vadr[name]] = 0.0

@@ -18,6 +18,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from itcm.errors import InvalidSetting
 from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT, example_robot_data_dir
 
 VISUAL_GROUP = 2
@@ -37,7 +38,7 @@ def urdf_for_mujoco(urdf: Path) -> str:
     text = text.replace("package://example-robot-data/", f"{example_robot_data_dir()}/")
     text, n = re.subn(r"(<robot\b[^>]*>)", r"\1" + _MUJOCO_TAG, text, count=1)
     if n != 1:
-        raise ValueError(f"{urdf}: no <robot> element")
+        raise InvalidSetting(f"{urdf}: no <robot> element")
     return text
 
 

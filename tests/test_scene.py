@@ -151,6 +151,8 @@ def test_bad_input_is_a_clear_error(physics):
         physics.set_base_pose((float("nan"), 0.0, 0.0))
     with pytest.raises(InvalidSetting, match="yaw"):
         physics.set_base_pose((0.0, 0.0, 4.0))
+    with pytest.raises(InvalidSetting, match="not finite"):
+        physics.set_joints({"arm_1_joint": float("inf")})
     with pytest.raises(InvalidSetting, match="arm_home"):
         SceneSettings(arm_home=(0.0,) * 6)
 
