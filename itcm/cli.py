@@ -40,7 +40,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except ItcmError as err:
+    except (ItcmError, OSError) as err:  # OSError: a path that can't be read or written
         print(f"itcm {args.command}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
