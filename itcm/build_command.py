@@ -17,14 +17,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from matplotlib.collections import LineCollection
-from matplotlib.figure import Figure
 
-from itcm.atomic import atomic_path
 from itcm.builder import BuildSettings, build_map
 from itcm.errors import InvalidSetting
 from itcm.map import ItcmMap
 from itcm.mapfile import export_text, load_map, save_map
+from itcm.plot import plot_map
 from itcm.recording import expand_paths, load_recording
 from itcm.robot import RobotSettings, TiagoKinematics
 from itcm.settings import from_dict, load_toml
@@ -50,50 +48,6 @@ def load_scenario(path: str | Path | None) -> tuple[BuildSettings, RobotSettings
         return BuildSettings(), RobotSettings()
     build = _table(load_toml(path), "build", path)
     return from_dict(BuildSettings, build, f"{path} [build]"), load_robot(path)
-
-
-def save_map_png(itcm_map: ItcmMap, path: str | Path) -> None:
-    """Top-down picture of a map for a person, written atomically as PNG.
-
-    One square per base position (x, y) in the TCP frame, coloured by the best
-    score over the cells at that position (all heights and orientations), and a
-    short line from it along the robot's forward direction (the base's x axis)
-    of that best cell. The TCP is the star at the origin.
-    """
-    fig = Figure(figsize=(7.0, 6.0), dpi=120)
-    ax = fig.add_subplot()
-    step = itcm_map.grid.step
-    if len(itcm_map):
-        xy = itcm_map.cells[:, :2]
-        order = np.lexsort((-itcm_map.score, xy[:, 1], xy[:, 0]))
-        first = np.ones(order.size, bool)
-        first[1:] = np.any(np.diff(xy[order], axis=0) != 0, axis=1)
-        best = order[first]
-        centres = itcm_map.centres()[best]
-        p = centres[:, :2, 3]
-        forward = centres[:, :2, 0]
-        norm = np.linalg.norm(forward, axis=1, keepdims=True)
-        forward = np.divide(forward, norm, out=np.zeros_like(forward), where=norm > 1e-9)
-        score = itcm_map.score[best]
-        marker = ax.scatter(
-            p[:, 0], p[:, 1], c=score, cmap="viridis", vmin=0, vmax=1, marker="s", s=30
-        )
-        segments = np.stack([p, p + 0.8 * step * forward], axis=1)
-        ax.add_collection(LineCollection(segments, colors="black", linewidths=0.6))
-        fig.colorbar(marker, ax=ax, label="best score at (x, y)")
-    ax.plot([0.0], [0.0], marker="*", color="red", markersize=12, label="TCP")
-    ax.set_aspect("equal")
-    ax.set_xlabel("base x in the TCP frame [m]")
-    ax.set_ylabel("base y in the TCP frame [m]")
-    meta = itcm_map.meta
-    ax.set_title(
-        f"{meta.kind.upper()} at TCP height {meta.reference_height:g} m: "
-        f"{len(itcm_map)} cells (lines: robot forward)",
-        fontsize=10,
-    )
-    ax.legend(loc="upper right")
-    with atomic_path(path, suffix=".png") as tmp:
-        fig.savefig(tmp, format="png")
 
 
 def summary(itcm_map: ItcmMap, seconds: float | None = None) -> str:
@@ -141,7 +95,7 @@ def build_and_write(
     if text:
         export_text(itcm_map, text)
     if png:
-        save_map_png(itcm_map, png)
+        plot_map(itcm_map, png)
     return itcm_map, seconds
 
 
@@ -175,7 +129,7 @@ def run_export(args: argparse.Namespace) -> int:
     if args.text:
         export_text(itcm_map, args.text)
     if args.png:
-        save_map_png(itcm_map, args.png)
+        plot_map(itcm_map, args.png)
     print(summary(itcm_map))
     return 0
 

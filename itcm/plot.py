@@ -1,7 +1,7 @@
-"""Top-down picture of a TS-ITCM: base poses coloured by score, the task, best and worst.
+"""Top-down pictures for a person: an ITCM (`plot_map`) and a TS-ITCM (`plot_task_map`).
 
-Drawn with matplotlib's Agg canvas directly (no pyplot, no global backend switch), in
-the task frame, axes in metres with equal aspect.
+Drawn with matplotlib's Agg canvas directly (no pyplot, no global backend switch),
+axes in metres with equal aspect; written atomically.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from itcm.atomic import atomic_path
+from itcm.map import ItcmMap
 from itcm.merge import BasePose, TaskMap
 from itcm.task import KeepOut, Task
 
@@ -135,3 +136,47 @@ def plot_task_map(
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, format="png", dpi=dpi)
     return path
+
+
+def plot_map(itcm_map: ItcmMap, path: str | Path) -> None:
+    """Top-down picture of a map for a person, written atomically as PNG.
+
+    One square per base position (x, y) in the TCP frame, coloured by the best
+    score over the cells at that position (all heights and orientations), and a
+    short line from it along the robot's forward direction (the base's x axis)
+    of that best cell. The TCP is the star at the origin.
+    """
+    fig = Figure(figsize=(7.0, 6.0), dpi=120)
+    ax = fig.add_subplot()
+    step = itcm_map.grid.step
+    if len(itcm_map):
+        xy = itcm_map.cells[:, :2]
+        order = np.lexsort((-itcm_map.score, xy[:, 1], xy[:, 0]))
+        first = np.ones(order.size, bool)
+        first[1:] = np.any(np.diff(xy[order], axis=0) != 0, axis=1)
+        best = order[first]
+        centres = itcm_map.centres()[best]
+        p = centres[:, :2, 3]
+        forward = centres[:, :2, 0]
+        norm = np.linalg.norm(forward, axis=1, keepdims=True)
+        forward = np.divide(forward, norm, out=np.zeros_like(forward), where=norm > 1e-9)
+        score = itcm_map.score[best]
+        marker = ax.scatter(
+            p[:, 0], p[:, 1], c=score, cmap="viridis", vmin=0, vmax=1, marker="s", s=30
+        )
+        segments = np.stack([p, p + 0.8 * step * forward], axis=1)
+        ax.add_collection(LineCollection(segments, colors="black", linewidths=0.6))
+        fig.colorbar(marker, ax=ax, label="best score at (x, y)")
+    ax.plot([0.0], [0.0], marker="*", color="red", markersize=12, label="TCP")
+    ax.set_aspect("equal")
+    ax.set_xlabel("base x in the TCP frame [m]")
+    ax.set_ylabel("base y in the TCP frame [m]")
+    meta = itcm_map.meta
+    ax.set_title(
+        f"{meta.kind.upper()} at TCP height {meta.reference_height:g} m: "
+        f"{len(itcm_map)} cells (lines: robot forward)",
+        fontsize=10,
+    )
+    ax.legend(loc="upper right")
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, format="png")

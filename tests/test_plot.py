@@ -1,4 +1,4 @@
-"""Top-down PNG of a TS-ITCM."""
+"""Top-down PNGs of an ITCM and of a TS-ITCM."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 from itcm.grid import Grid
 from itcm.map import ItcmMap, MapMeta
 from itcm.merge import merge_task
-from itcm.plot import plot_task_map
+from itcm.plot import plot_map, plot_task_map
 from itcm.task import TaskSettings, make_task
 
 GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)
@@ -42,3 +42,13 @@ def test_plot_writes_a_png_of_the_expected_size(tmp_path):
     rgb = img[..., :3].reshape(-1, 3)
     assert np.unique(rgb, axis=0).shape[0] > 50
     assert [p.name for p in tmp_path.iterdir()] == ["plan.png"]  # no temporary left
+
+
+def test_map_picture_colours_the_best_score_per_position(tmp_path):
+    itcm = _ring_map()
+    plot_map(itcm, tmp_path / "map.png")
+    img = mpimg.imread(tmp_path / "map.png")
+    assert img.shape[:2] == (720, 840)  # 7 × 6 in at 120 dpi
+    rgb = img[..., :3].reshape(-1, 3)
+    assert np.unique(rgb, axis=0).shape[0] > 50
+    assert [p.name for p in tmp_path.iterdir()] == ["map.png"]
