@@ -10,7 +10,7 @@ import pytest
 
 from itcm.errors import GridMismatch, InvalidSetting, NoFeasibleBase
 from itcm.grid import Grid
-from itcm.map import ItcmMap, MapMeta
+from itcm.map import ItcmMap
 from itcm.merge import (
     CellScores,
     intersect,
@@ -21,23 +21,13 @@ from itcm.merge import (
     union,
 )
 from itcm.task import KeepOut, TaskSettings, make_task, pose_xy_yaw, task_from_targets
+from tests.maps import GRID, level_map, ring_cells
 
 STEP, ROT = 0.05, math.pi / 8
-GRID = Grid(step=STEP, rot_step=ROT, z_origin=-0.41)  # as the builder: layer 0 at the base
 
 
 def _map(cells, score, lift: float = 0.10) -> ItcmMap:
-    cells = np.asarray(cells, np.int64).reshape(-1, 6)
-    score = np.asarray(score, float)
-    return ItcmMap(
-        GRID,
-        cells,
-        score,
-        score,
-        score,
-        GRID.centres(cells),
-        MapMeta(reference_height=0.41, lift=lift),
-    )
+    return level_map(cells, score, lift)
 
 
 def _task(points, yaws_deg, pre: int = 0, height: float = 0.41):
@@ -255,14 +245,8 @@ def test_positions_without_a_common_base_name_the_position():
 
 def test_paper_task_on_a_synthetic_map():
     # base poses on a ring 0.45–0.70 m from the TCP, facing it (±45°); score peaks at 0.55 m
-    cells, score = [], []
-    for ix, iy, iyaw in itertools.product(range(-16, 17), range(-16, 17), range(16)):
-        r = math.hypot(ix, iy) * STEP
-        facing = math.atan2(-iy, -ix)
-        off = math.remainder(iyaw * ROT - facing, 2 * math.pi)
-        if 0.45 <= r <= 0.70 and abs(off) <= math.pi / 4 + 1e-9:
-            cells.append([ix, iy, 0, 0, 0, iyaw])
-            score.append(math.exp(-(((r - 0.55) / 0.1) ** 2)) * math.cos(off))
+    cells, r, off = ring_cells(16)
+    score = np.exp(-(((r - 0.55) / 0.1) ** 2)) * np.cos(off)
     itcm = _map(cells, score, lift=0.2)
     task = make_task(TaskSettings(), itcm.grid)
     T_world_task = pose_xy_yaw(1.0, 2.0, math.pi / 2)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 from pathlib import Path
@@ -12,11 +11,12 @@ import pytest
 
 from itcm.cli import main
 from itcm.grid import Grid
-from itcm.map import ItcmMap, MapMeta
+from itcm.map import ItcmMap
 from itcm.mapfile import save_map
 from itcm.merge import merge_task
 from itcm.robot import TiagoKinematics
 from itcm.task import load_task_settings, make_task
+from tests.maps import level_map, ring_cells
 from tests.paths import SCENARIOS
 
 ROBOT_HASH = TiagoKinematics().model_hash
@@ -26,23 +26,8 @@ GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)
 
 def _ring_map(robot_hash: str = ROBOT_HASH) -> ItcmMap:
     """Base poses 0.45–0.70 m from the TCP, facing it within ±45°, best nearest."""
-    cells, score = [], []
-    for ix, iy, iyaw in itertools.product(range(-15, 16), range(-15, 16), range(16)):
-        r = math.hypot(ix, iy) * GRID.step
-        off = math.remainder(iyaw * GRID.rot_step - math.atan2(-iy, -ix), 2 * math.pi)
-        if 0.45 <= r <= 0.70 and abs(off) <= math.pi / 4 + 1e-9:
-            cells.append([ix, iy, 0, 0, 0, iyaw])
-            score.append(1.0 - (r - 0.45) * 2 - 0.1 * abs(off))
-    cells, score = np.array(cells), np.array(score)
-    return ItcmMap(
-        GRID,
-        cells,
-        score,
-        score,
-        score,
-        GRID.centres(cells),
-        MapMeta(lift=0.2, robot_hash=robot_hash),
-    )
+    cells, r, off = ring_cells()
+    return level_map(cells, 1.0 - (r - 0.45) * 2 - 0.1 * np.abs(off), 0.2, robot_hash)
 
 
 def test_plan_prints_and_writes_the_result(tmp_path, capsys):

@@ -2,33 +2,20 @@
 
 from __future__ import annotations
 
-import itertools
-import math
-
 import matplotlib.image as mpimg
 import numpy as np
 
-from itcm.grid import Grid
-from itcm.map import ItcmMap, MapMeta
+from itcm.map import ItcmMap
 from itcm.merge import merge_task
 from itcm.plot import plot_map, plot_task_map
 from itcm.task import TaskSettings, make_task
-
-GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)
+from tests.maps import GRID, level_map, ring_cells
 
 
 def _ring_map() -> ItcmMap:
     """Base poses 0.45–0.70 m from the TCP facing it, score falling with the distance."""
-    cells, score = [], []
-    for ix, iy, iyaw in itertools.product(range(-15, 16), range(-15, 16), range(16)):
-        r = math.hypot(ix, iy) * GRID.step
-        off = math.remainder(iyaw * GRID.rot_step - math.atan2(-iy, -ix), 2 * math.pi)
-        if 0.45 <= r <= 0.70 and abs(off) <= math.pi / 4 + 1e-9:
-            cells.append([ix, iy, 0, 0, 0, iyaw])
-            score.append(1.0 - (r - 0.45) * 2)
-    cells = np.array(cells)
-    score = np.array(score)
-    return ItcmMap(GRID, cells, score, score, score, GRID.centres(cells), MapMeta(lift=0.2))
+    cells, r, _ = ring_cells()
+    return level_map(cells, 1.0 - (r - 0.45) * 2, lift=0.2)
 
 
 def test_plot_writes_a_png_of_the_expected_size(tmp_path):
