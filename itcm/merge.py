@@ -43,7 +43,7 @@ import numpy as np
 from itcm.arrays import readonly_copy
 from itcm.errors import GridMismatch, InvalidSetting, NoFeasibleBase
 from itcm.map import ItcmMap
-from itcm.task import KeepOut, Task, wrap_angle
+from itcm.task import KeepOut, Task, TaskSettings, make_task, wrap_angle
 
 LIFT_LIMITS: tuple[float, float] = (0.0, 0.35)
 """TIAGo's `torso_lift_joint` range [m] (`TiagoKinematics.lift_limits`)."""
@@ -493,3 +493,23 @@ def merge_task(
         T_world_task=T_world_task,
         map_cells=placer.map_cells,
     )
+
+
+def plan(
+    itcm: ItcmMap, settings: TaskSettings, lift_limits: tuple[float, float] = LIFT_LIMITS
+) -> tuple[Task, TaskMap]:
+    """The task of a scenario's `[task]` settings and its TS-ITCM from `itcm`.
+
+    `make_task` on the map's grid, then `merge_task` with the settings' world pose,
+    keep-out areas and base radius.
+    """
+    task = make_task(settings, itcm.grid)
+    task_map = merge_task(
+        itcm,
+        task,
+        settings.world.matrix(),
+        lift_limits,
+        settings.keep_out,
+        settings.base_radius,
+    )
+    return task, task_map

@@ -24,10 +24,10 @@ from itcm.atomic import atomic_path
 from itcm.build_command import load_robot
 from itcm.map import ItcmMap
 from itcm.mapfile import load_map
-from itcm.merge import LIFT_LIMITS, BasePose, TaskMap, merge_task
+from itcm.merge import LIFT_LIMITS, BasePose, TaskMap, plan
 from itcm.plot import plot_task_map
 from itcm.robot import TiagoKinematics
-from itcm.task import Task, TaskSettings, load_task_settings, make_task
+from itcm.task import Task, TaskSettings, load_task_settings
 
 
 def _pose_line(name: str, pose: BasePose) -> str:
@@ -139,15 +139,7 @@ def run_plan(args: argparse.Namespace) -> int:
     settings = load_task_settings(scenario)
     robot = TiagoKinematics(load_robot(scenario))
     itcm_map = load_map(map_path, robot_hash=robot.model_hash)
-    task = make_task(settings, itcm_map.grid)
-    tm = merge_task(
-        itcm_map,
-        task,
-        settings.world.matrix(),
-        tuple(args.lift_limits),
-        settings.keep_out,
-        settings.base_radius,
-    )
+    task, tm = plan(itcm_map, settings, tuple(args.lift_limits))
     stem = f"{map_path.stem}.{scenario.stem}.plan"
     png = Path(args.png) if args.png else map_path.with_name(stem + ".png")
     out = Path(args.json) if args.json else map_path.with_name(stem + ".json")

@@ -19,8 +19,8 @@ from itcm.atomic import atomic_path
 from itcm.cli import main as itcm
 from itcm.errors import ItcmError
 from itcm.mapfile import load_map
-from itcm.merge import BasePose
-from itcm.task import load_task_settings, make_task
+from itcm.merge import plan
+from itcm.task import load_task_settings
 from sim.cli import render_scene, scene_settings
 from sim.film import film_pick
 from sim.reach import reach_position
@@ -50,7 +50,6 @@ def run_demo(out: Path, minutes: float, scenario: Path, shards: int) -> dict[str
         "--text",
         str(out / "map.txt"),
     )
-    plan = out / "plan.json"
     _run(
         "plan",
         str(scenario),
@@ -59,14 +58,12 @@ def run_demo(out: Path, minutes: float, scenario: Path, shards: int) -> dict[str
         "--png",
         str(out / "plan.png"),
         "--json",
-        str(plan),
+        str(out / "plan.json"),
     )
-    result = json.loads(plan.read_text())["ts_itcm"]
-    task = make_task(load_task_settings(scenario), load_map(itcm_map).grid)
+    task, task_map = plan(load_map(itcm_map), load_task_settings(scenario))
     replays = {}
-    for name in ("best", "worst"):
-        d = result[name]["task"]
-        base = BasePose(d["x"], d["y"], d["yaw"], d["lift"], d["score"])
+    for name, base in (("best", task_map.best), ("worst", task_map.worst)):
+        d = base.as_dict()
         reaches = reach_position(base, task, 0, pick=True)
         k = max(
             range(len(reaches)), key=lambda i: (reaches[i].cup_rise, -reaches[i].position_error)

@@ -14,9 +14,9 @@ import math
 import pytest
 
 from itcm.builder import build_map
-from itcm.merge import merge_task
+from itcm.merge import plan
 from itcm.recording import load_recording
-from itcm.task import load_task_settings, make_task
+from itcm.task import load_task_settings
 from sim.reach import reach_position
 from tests.paths import SCENARIOS
 
@@ -26,14 +26,7 @@ def planned(sweep_bags, kin):
     rec = load_recording([sweep_bags])
     itcm = build_map(rec.arm(), rec.lift(), kin, sources=rec.sources)
     settings = load_task_settings(SCENARIOS / "pick_and_place.toml")
-    task = make_task(settings, itcm.grid)
-    task_map = merge_task(
-        itcm,
-        task,
-        settings.world.matrix(),
-        keep_out=settings.keep_out,
-        base_radius=settings.base_radius,
-    )
+    task, task_map = plan(itcm, settings)
     return itcm, task, task_map
 
 

@@ -13,9 +13,9 @@ from itcm.cli import main
 from itcm.grid import Grid
 from itcm.map import ItcmMap
 from itcm.mapfile import save_map
-from itcm.merge import merge_task
+from itcm.merge import merge_task, plan
 from itcm.robot import TiagoKinematics
-from itcm.task import load_task_settings, make_task
+from itcm.task import load_task_settings
 from tests.maps import level_map, ring_cells
 from tests.paths import SCENARIOS
 
@@ -44,14 +44,7 @@ def test_plan_prints_and_writes_the_result(tmp_path, capsys):
     data = json.loads((tmp_path / "ring.pp.plan.json").read_text())
     assert (tmp_path / "ring.pp.plan.png").stat().st_size > 10_000
     settings = load_task_settings(scenario)
-    task = make_task(settings, itcm.grid)
-    tm = merge_task(
-        itcm,
-        task,
-        settings.world.matrix(),
-        keep_out=settings.keep_out,
-        base_radius=settings.base_radius,
-    )
+    task, tm = plan(itcm, settings)
     assert data["ts_itcm"]["cells"] == len(tm)
     assert len(tm) < len(merge_task(itcm, task, settings.world.matrix()))  # the table
     assert data["ts_itcm"]["best"]["task"] == pytest.approx(tm.best.as_dict())
