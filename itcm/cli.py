@@ -1,20 +1,42 @@
 """The `itcm` command: one entry point, a subcommand per pipeline step.
 
-Every subcommand registers itself through the `itcm.commands` entry-point group
-(see pyproject.toml): those of the model (`build`, `plan`, ...) from `itcm`, those
-that need the simulator (`scene`, `record`, `demo`, ...) from `sim`, so this module
-never imports `sim`. A subcommand whose dependencies are missing is listed as
-unavailable instead of failing.
+The built-in subcommands are listed here by module: those of the model (`build`,
+`plan`, ...) in `itcm.commands`, those that need the simulator (`scene`, `record`,
+`demo`, ...) in `sim.commands`, imported only when the parser is built, so `itcm`
+never imports `sim` at module level and runs without the `[sim]` extra. Plugins add
+subcommands through the `itcm.commands` entry-point group. A subcommand whose
+dependencies are missing is still listed; running it names the extra to install.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from importlib.metadata import entry_points
 
 from itcm.errors import ItcmError
+
+# (subcommand, module, function that adds it to the parser, extra it needs)
+BUILTIN_COMMANDS: tuple[tuple[str, str, str, str | None], ...] = (
+    ("build", "itcm.commands.build", "add_build_command", None),
+    ("export", "itcm.commands.build", "add_export_command", None),
+    ("plan", "itcm.commands.plan", "add_plan_command", None),
+    ("scene", "sim.commands.scene", "add_scene_command", "sim"),
+    ("record", "sim.commands.record", "add_record_command", "sim"),
+    ("demo", "sim.commands.demo", "add_demo_command", "sim"),
+)
+
+
+def _missing_extra(name: str, extra: str, missing: str) -> Callable[[argparse.Namespace], int]:
+    def run(args: argparse.Namespace) -> int:
+        raise ItcmError(
+            f"`itcm {name}` needs the [{extra}] extra ({missing} is not installed): "
+            f"pip install 'itcm-testbed[{extra}]'"
+        )
+
+    return run
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -24,13 +46,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     unavailable = []
+    for name, module, function, extra in BUILTIN_COMMANDS:
+        try:
+            getattr(importlib.import_module(module), function)(sub)
+        except ImportError as err:
+            unavailable.append(f"{name} ({err.name} missing)")
+            p = sub.add_parser(name, help=f"unavailable: needs the [{extra}] extra", add_help=False)
+            p.add_argument("rest", nargs=argparse.REMAINDER)
+            p.set_defaults(func=_missing_extra(name, extra or "sim", str(err.name)))
     for ep in sorted(entry_points(group="itcm.commands"), key=lambda e: e.name):
         try:
             ep.load()(sub)
         except ImportError as err:
             unavailable.append(f"{ep.name} ({err.name} missing)")
     if unavailable:
-        parser.epilog = "unavailable (install the [sim] extra): " + ", ".join(unavailable)
+        parser.epilog = "unavailable: " + ", ".join(unavailable)
     return parser
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from itcm.build_command import build_and_write, load_scenario
 from itcm.builder import BuildSettings, build_map
 from itcm.cli import main
+from itcm.commands.build import build_and_write, load_scenario
 from itcm.errors import InvalidRecording, InvalidSetting
 from itcm.mapfile import load_map
 from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME, RobotSettings

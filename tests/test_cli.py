@@ -7,7 +7,7 @@ import pytest
 
 from itcm.cli import build_parser, main
 from itcm.recording import load_recording
-from sim.cli import record_settings
+from sim.commands.record import record_settings
 from tests.paths import SCENARIOS
 
 

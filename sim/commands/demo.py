@@ -21,7 +21,7 @@ from itcm.errors import ItcmError
 from itcm.mapfile import load_map
 from itcm.merge import plan
 from itcm.task import load_task_settings
-from sim.cli import render_scene, scene_settings
+from sim.commands.scene import render_scene, scene_settings
 from sim.film import film_pick
 from sim.reach import reach_position
 

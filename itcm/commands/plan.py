@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from itcm.atomic import atomic_path
-from itcm.build_command import load_robot
+from itcm.commands.build import load_robot
 from itcm.map import ItcmMap
 from itcm.mapfile import load_map
 from itcm.merge import LIFT_LIMITS, BasePose, TaskMap, plan

@@ -1,0 +1,1 @@
+"""Subcommands of `itcm` that need only the model (no simulator)."""

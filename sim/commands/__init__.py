@@ -1,0 +1,1 @@
+"""Subcommands of `itcm` that need the simulator (the `[sim]` extra)."""
