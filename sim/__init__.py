@@ -3,8 +3,12 @@
 scene/physics (the TIAGo, gripper, table, cup) → master (the virtual pen) →
 controller/slave (whole-body differential IK on the simulated robot) → recorder
 (ROS 2 bags) → reach/film (a planned base pose tried in the scene).
+
+Importing `sim` first picks the OpenGL backend (`sim.gl`, before MuJoCo is
+imported) and sends MuJoCo's warnings to stderr (`sim.mjlog`).
 """
 
+from sim import gl, mjlog  # noqa: F401  (first: they act on import)
 from sim.controller import ControllerSettings, WholeBodyController
 from sim.master import MasterDevice, MasterSettings, PenSamples
 from sim.physics import ROBOT_JOINTS, Physics

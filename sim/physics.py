@@ -13,6 +13,7 @@ import numpy as np
 
 from itcm.errors import InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, CAMERA_FRAME, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME
+from sim import gl
 from sim.scene import (
     BASE_JOINTS,
     GRIPPER_ACTUATOR,
@@ -228,7 +229,7 @@ class Physics:
         size = (height or cam.height, width or cam.width)
         renderer = self._renderers.get(size)
         if renderer is None:
-            renderer = mujoco.Renderer(self.model, *size)
+            renderer = gl.renderer(self.model, *size)
             self._renderers[size] = renderer
         renderer.update_scene(self.data, camera)
         return renderer.render().copy()

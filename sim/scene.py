@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import mujoco
 
 from itcm.errors import InvalidSetting
+from itcm.resources import data_folder
 from itcm.robot import (
     ARM_JOINTS,
     CAMERA_FRAME,
@@ -24,7 +24,7 @@ from itcm.robot import (
 )
 from sim.robot_spec import tiago_spec
 
-ASSETS = Path(__file__).resolve().parent.parent / "assets"
+ASSETS = data_folder("sim.assets", "assets")
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 GRIPPER_JOINTS = ("gripper_left_finger_joint", "gripper_right_finger_joint")
 GRIPPER_ACTUATOR = "gripper_fingers"

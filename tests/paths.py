@@ -1,6 +1,6 @@
-"""Paths of the repository that tests read (scenarios, assets)."""
+"""Paths of the repository that tests read (the source tree, the built-in scenarios)."""
 
-from pathlib import Path
+from itcm.resources import SCENARIOS, SOURCE_TREE
 
-ROOT = Path(__file__).resolve().parent.parent
-SCENARIOS = ROOT / "scenarios"
+ROOT = SOURCE_TREE
+__all__ = ["ROOT", "SCENARIOS"]

@@ -20,12 +20,11 @@ from itcm.cli import main as itcm
 from itcm.errors import ItcmError
 from itcm.mapfile import load_map
 from itcm.merge import plan
+from itcm.resources import SCENARIOS
 from itcm.task import load_task_settings
 from sim.commands.scene import render_scene, scene_settings
 from sim.film import film_pick
 from sim.reach import reach_position
-
-SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def _run(*args: str) -> None:

@@ -1,0 +1,1 @@
+"""The built-in scenario TOML files, installed as the package `itcm.scenarios`."""

@@ -1,0 +1,138 @@
+"""The OpenGL backend of offscreen rendering, chosen before MuJoCo is imported.
+
+MuJoCo's Python bindings read `MUJOCO_GL` once, when `mujoco` is first imported,
+and without it take GLFW, which needs a display. `sim/__init__.py` imports this
+module first: when `MUJOCO_GL` is unset it tries EGL, then OSMesa, and sets
+`MUJOCO_GL` to the first that gives a display (EGL) or a context (OSMesa). The
+probes call the libraries through ctypes, the same calls `mujoco.egl` and
+`mujoco.osmesa` make, rather than through PyOpenGL: PyOpenGL fixes its platform at
+its first import, so it could not try EGL and then fall back to OSMesa.
+
+`renderer` is the one place a `mujoco.Renderer` is made: it raises
+`RenderingUnavailable` (exit 2 in the CLI) naming what was tried when no backend
+works, instead of MuJoCo's `FatalError` traceback.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import sys
+from typing import TYPE_CHECKING
+
+from itcm.errors import ItcmError
+
+if TYPE_CHECKING:
+    import mujoco
+
+EGL_PLATFORM_DEVICE_EXT = 0x313F  # EGL_EXT_platform_device
+OSMESA_RGBA = 0x1908  # = GL_RGBA
+MAX_EGL_DEVICES = 16
+OSMESA_LIBRARIES = ("libOSMesa.so.8", "libOSMesa.so.6", "libOSMesa.so")
+
+
+class RenderingUnavailable(ItcmError):
+    """No OpenGL backend gives MuJoCo an offscreen context."""
+
+
+def probe_egl() -> str | None:
+    """None if an EGL device display initialises, else why not."""
+    try:
+        egl = ctypes.CDLL("libEGL.so.1")
+    except OSError as err:
+        return f"EGL: {err}"
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    query_ptr = egl.eglGetProcAddress(b"eglQueryDevicesEXT")
+    display_ptr = egl.eglGetProcAddress(b"eglGetPlatformDisplayEXT")
+    if not query_ptr or not display_ptr:
+        return "EGL: the library has no device enumeration (EGL_EXT_device_enumeration)"
+    query = ctypes.CFUNCTYPE(
+        ctypes.c_uint, ctypes.c_int, ctypes.c_void_p, ctypes.POINTER(ctypes.c_int)
+    )(query_ptr)
+    pointer = ctypes.c_void_p
+    get_display = ctypes.CFUNCTYPE(pointer, ctypes.c_uint, pointer, pointer)(display_ptr)
+    egl.eglInitialize.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    egl.eglTerminate.argtypes = [ctypes.c_void_p]
+    devices = (ctypes.c_void_p * MAX_EGL_DEVICES)()
+    count = ctypes.c_int(0)
+    if not query(MAX_EGL_DEVICES, devices, ctypes.byref(count)) or count.value == 0:
+        return "EGL: no device"
+    for device in devices[: count.value]:
+        display = get_display(EGL_PLATFORM_DEVICE_EXT, device, None)
+        if display and egl.eglInitialize(display, None, None):
+            egl.eglTerminate(display)
+            return None
+    return f"EGL: none of {count.value} devices initialises"
+
+
+def probe_osmesa() -> str | None:
+    """None if OSMesa creates an RGBA context with a 24-bit depth buffer, else why not."""
+    for name in OSMESA_LIBRARIES:
+        try:
+            osmesa = ctypes.CDLL(name)
+            break
+        except OSError:
+            continue
+    else:
+        return f"OSMesa: none of {', '.join(OSMESA_LIBRARIES)} loads"
+    osmesa.OSMesaCreateContextExt.restype = ctypes.c_void_p
+    osmesa.OSMesaCreateContextExt.argtypes = [
+        ctypes.c_uint,
+        ctypes.c_int,
+        ctypes.c_int,
+        ctypes.c_int,
+        ctypes.c_void_p,
+    ]
+    osmesa.OSMesaDestroyContext.argtypes = [ctypes.c_void_p]
+    context = osmesa.OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, None)
+    if not context:
+        return "OSMesa: OSMesaCreateContextExt failed"
+    osmesa.OSMesaDestroyContext(context)
+    return None
+
+
+PROBES = (("egl", probe_egl), ("osmesa", probe_osmesa))
+
+problems: list[str] = []
+"""Why each backend was passed over, when none was taken."""
+
+
+def choose_backend() -> str | None:
+    """Set `MUJOCO_GL` to the first working backend of `PROBES` unless it is set.
+
+    Returns the backend in use (None: MUJOCO_GL unset and none works, or `mujoco`
+    was imported before `sim` and has taken its default).
+    """
+    if os.environ.get("MUJOCO_GL"):
+        return os.environ["MUJOCO_GL"]
+    problems.clear()
+    if "mujoco" in sys.modules:
+        problems.append("mujoco was imported before sim with MUJOCO_GL unset (GLFW)")
+        return None
+    for name, probe in PROBES:
+        problem = probe()
+        if problem is None:
+            os.environ["MUJOCO_GL"] = name
+            return name
+        problems.append(problem)
+    return None
+
+
+def renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
+    """A `mujoco.Renderer` of `height` × `width` pixels, or `RenderingUnavailable`."""
+    import mujoco
+
+    backend = os.environ.get("MUJOCO_GL", "")
+    try:
+        return mujoco.Renderer(model, height, width)
+    except (mujoco.FatalError, ImportError, RuntimeError, OSError) as err:
+        tried = f" ({'; '.join(problems)})" if problems else ""
+        raise RenderingUnavailable(
+            f"no OpenGL context for offscreen rendering with MUJOCO_GL={backend!r}{tried}: "
+            f"{err}. Install EGL (libegl1) or OSMesa (libosmesa6), or set MUJOCO_GL to a "
+            "backend that works here (egl, osmesa, glfw with a display)"
+        ) from err
+
+
+choose_backend()
