@@ -120,19 +120,29 @@ def choose_backend() -> str | None:
 
 
 def renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
-    """A `mujoco.Renderer` of `height` × `width` pixels, or `RenderingUnavailable`."""
+    """A `mujoco.Renderer` of `height` × `width` pixels, or `RenderingUnavailable`.
+
+    With MUJOCO_GL unset and neither EGL nor OSMesa working, MuJoCo would take
+    GLFW; without a display that cannot work, so the error comes first.
+    """
     import mujoco
 
     backend = os.environ.get("MUJOCO_GL", "")
+    display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    if not backend and problems and not display:
+        raise RenderingUnavailable(_unavailable("no display for GLFW"))
     try:
         return mujoco.Renderer(model, height, width)
     except (mujoco.FatalError, ImportError, RuntimeError, OSError) as err:
-        tried = f" ({'; '.join(problems)})" if problems else ""
-        raise RenderingUnavailable(
-            f"no OpenGL context for offscreen rendering with MUJOCO_GL={backend!r}{tried}: "
-            f"{err}. Install EGL (libegl1) or OSMesa (libosmesa6), or set MUJOCO_GL to a "
-            "backend that works here (egl, osmesa, glfw with a display)"
-        ) from err
+        raise RenderingUnavailable(_unavailable(f"MUJOCO_GL={backend!r}: {err}")) from err
+
+
+def _unavailable(reason: str) -> str:
+    tried = "".join(f"{p}; " for p in problems)
+    return (
+        f"no OpenGL context for offscreen rendering ({tried}{reason}). Install EGL "
+        "(libegl1) or OSMesa (libosmesa6), or set MUJOCO_GL to a backend that works here"
+    )
 
 
 choose_backend()

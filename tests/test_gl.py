@@ -1,0 +1,67 @@
+"""The rendering backend: chosen when MUJOCO_GL is unset, a clear error when none works."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+from sim import gl
+from tests.paths import ROOT
+
+HIDDEN = {"MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY"}  # a headless machine, backend unset
+ENV = {k: v for k, v in os.environ.items() if k not in HIDDEN} | {"PYTHONPATH": str(ROOT)}
+
+
+def _itcm_scene(tmp_path, prelude: str = "") -> subprocess.CompletedProcess:
+    """`itcm scene --out scene` in a fresh Python without MUJOCO_GL, cwd `tmp_path`."""
+    run = "import sys\nfrom itcm.cli import main\nsys.exit(main(['scene', '--out', 'scene']))"
+    script = f"{prelude}\n{run}"
+    return subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=ENV,
+        timeout=120,
+    )
+
+
+def test_scene_renders_without_mujoco_gl_set(tmp_path):
+    done = _itcm_scene(tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "scene" / "head_camera.png").stat().st_size > 10_000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene"]  # no MUJOCO_LOG.TXT
+
+
+def test_no_working_backend_is_a_clear_error(tmp_path):
+    """With libEGL and libOSMesa unloadable, `itcm scene` exits 2 naming both and MUJOCO_GL."""
+    hide = """
+import ctypes
+real = ctypes.CDLL
+def cdll(name, *args, **kwargs):
+    if name and ("EGL" in name or "OSMesa" in name):
+        raise OSError(f"{name}: hidden by the test")
+    return real(name, *args, **kwargs)
+ctypes.CDLL = cdll
+"""
+    done = _itcm_scene(tmp_path, hide)
+    assert done.returncode == 2, done.stderr
+    err = done.stderr
+    assert "itcm scene: error: no OpenGL context" in err
+    assert "libEGL.so.1: hidden by the test" in err and "OSMesa: none of" in err
+    assert "no display for GLFW" in err and "MUJOCO_GL" in err
+    assert "Traceback" not in err and "GLFWError" not in err
+    assert not (tmp_path / "scene" / "head_camera.png").exists()
+
+
+def test_a_set_mujoco_gl_is_kept(monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    assert gl.choose_backend() == "osmesa"
+    assert os.environ["MUJOCO_GL"] == "osmesa"
+
+
+def test_probes_agree_with_the_backend_in_use():
+    """The test session renders with MUJOCO_GL (conftest: egl); its probe finds it working."""
+    probe = dict(gl.PROBES)[os.environ["MUJOCO_GL"]]
+    assert probe() is None
