@@ -52,8 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
         except ImportError as err:
             unavailable.append(f"{name} ({err.name} missing)")
             p = sub.add_parser(name, help=f"unavailable: needs the [{extra}] extra", add_help=False)
-            p.add_argument("rest", nargs=argparse.REMAINDER)
-            p.set_defaults(func=_missing_extra(name, extra or "sim", str(err.name)))
+            p.set_defaults(func=_missing_extra(name, extra or "sim", str(err.name)), any_args=True)
     for ep in sorted(entry_points(group="itcm.commands"), key=lambda e: e.name):
         try:
             ep.load()(sub)
@@ -67,7 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (2 for a clear error)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown and not getattr(args, "any_args", False):  # an unavailable command takes any
+        parser.error(f"unrecognized arguments: {' '.join(unknown)}")
     try:
         return int(args.func(args) or 0)
     except (ItcmError, OSError) as err:  # OSError: a path that can't be read or written

@@ -23,12 +23,35 @@ def physics():
     p.close()
 
 
-def test_scene_compiles_and_steps_without_warnings():
+@pytest.fixture
+def mujoco_warnings():
+    """Every message MuJoCo passes to its warning handler (compile and step) while in use."""
+    caught: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(caught.append)
+    yield caught
+    mujoco.set_mju_user_warning(previous)
+
+
+def test_the_warning_hook_sees_mujocos_warnings(mujoco_warnings):
+    """The hook of the test below sees a warning of the engine (the control)."""
+    spec = mujoco.MjSpec()
+    spec.worldbody.add_body().add_freejoint()
+    spec.body("world").first_body().add_geom(size=[0.1, 0, 0])
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qvel[0] = np.nan
+    mujoco.mj_step(model, data)
+    assert mujoco_warnings and "QVEL" in mujoco_warnings[0]
+
+
+def test_scene_compiles_and_steps_without_warnings(mujoco_warnings):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         model = build_spec().compile()
-    data = mujoco.MjData(model)
-    mujoco.mj_step(model, data, nstep=50)
+        data = mujoco.MjData(model)
+        mujoco.mj_step(model, data, nstep=50)
+    assert mujoco_warnings == []
     counts = [w.number for w in data.warning]
     assert not any(counts), counts
     assert np.isfinite(data.qpos).all()
