@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,6 +21,16 @@ from tests.paths import SCENARIOS
 ROBOT_HASH = TiagoKinematics().model_hash
 
 GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)
+
+
+@pytest.fixture(autouse=True)
+def cwd(tmp_path_factory, monkeypatch):
+    """Each test runs in an empty folder of its own and must leave it empty: `itcm plan`
+    writes only where it is told (or beside the map), never into the working directory."""
+    folder = tmp_path_factory.mktemp("cwd")
+    monkeypatch.chdir(folder)
+    yield folder
+    assert sorted(p.name for p in folder.iterdir()) == []
 
 
 def _ring_map(robot_hash: str = ROBOT_HASH) -> ItcmMap:
@@ -53,14 +62,14 @@ def test_plan_prints_and_writes_the_result(tmp_path, capsys):
     assert data["task"]["n_poses"] == 4 and data["map"]["cells"] == len(itcm)
 
 
-def test_plan_without_a_common_base_is_a_clear_error(tmp_path, capsys):
+def test_plan_without_a_common_base_is_a_clear_error(tmp_path, capsys, cwd):
     save_map(_ring_map(), tmp_path / "ring.npz")
     scenario = tmp_path / "far.toml"
     scenario.write_text("[task]\n[task.pick_and_place]\nplace_xy = [0.0, -3.0]\n")
     argv = ["plan", str(scenario), "--map", str(tmp_path / "ring.npz"), "--json", "x.json"]
     assert main(argv) == 2
     assert "position 1 at (0.000, -3.000, 0.410)" in capsys.readouterr().err
-    assert not Path("x.json").exists()
+    assert not (cwd / "x.json").exists() and not (tmp_path / "x.json").exists()
 
 
 def test_plan_refuses_a_map_of_another_robot(tmp_path, capsys):
