@@ -48,18 +48,21 @@ def film_pick(
         base: base pose in the task frame (= world of the testbed), with its lift.
         task: the task; position 0 is the pick.
         video, overview: output MP4 and PNG paths (written atomically).
-        fps: frames per second of the video (simulated time).
+        fps: frames per second of the video (simulated time); a frame is taken
+            every whole number of control periods, so the video's rate is the one
+            nearest `fps` that the control rate allows, and plays in real time.
     """
     physics = physics_at(base, scene, np.eye(4))
     slave = Slave(physics)
     approach = approach_phases(np.linalg.inv(base.matrix()), task, 0, orientation, 0.15, 2.0)
     every = max(1, round(1.0 / (fps * slave.controller.dt)))
+    rate = 1.0 / (every * slave.controller.dt)  # [frames/s] of simulated time
     cup_z = physics.cup_pose()[2, 3]
     ticks = itertools.count()
     try:
         with atomic_path(video, ".mp4") as tmp:
             writer = imageio.get_writer(
-                tmp, format="FFMPEG", fps=fps, codec="libx264", quality=7, macro_block_size=8
+                tmp, format="FFMPEG", fps=rate, codec="libx264", quality=7, macro_block_size=8
             )
 
             def frame() -> None:
