@@ -11,13 +11,17 @@ message equals its header stamp):
 - `/master/buttons` (`sensor_msgs/msg/Joy`): no axes, `buttons` [coupled, gripper]
   as int32 0/1.
 
-The master topics exist only once something was written to them. A bag is written
-into a hidden temporary folder beside its path and renamed onto the path as the last
-step of `close()`, so a reader never finds a half-written bag there. Leaving the
-`with` block by an exception (KeyboardInterrupt included) closes the bag all the
-same: an interrupted recording keeps everything written before the interrupt. A
-process killed outright (SIGKILL, power loss) leaves only the temporary folder, and
-with sqlite3 storage nothing readable in it: rosbags commits the database on close.
+The master topics exist only once something was written to them. A bag for `path`
+is written in the visible partial folder `path.partial/` (created exclusively, so two
+writers never share a path) and moved onto `path` as the last step of `close()`, so a
+reader never finds a half-written bag at `path`. Leaving the `with` block by an
+interrupt (KeyboardInterrupt, `itcm.interrupts.Terminated` for SIGTERM) closes the
+bag and moves it all the same: an interrupted recording keeps everything written
+before it. Any other error leaves the closed bag in `path.partial/`. With
+sqlite3 storage the database is committed every `chunk_s` seconds of sample time, so
+a process killed outright (SIGKILL) leaves in `path.partial/` every sample up to the
+last commit; `itcm.partial` reads it. (mcap storage is readable only once closed.)
+An existing `path` is replaced only under the output rule (`itcm.outputs`).
 The bags are rosbag2 format version 9, written with `rosbags`.
 """
 
@@ -26,7 +30,6 @@ from __future__ import annotations
 import operator
 import os
 import shutil
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
@@ -38,7 +41,9 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from scipy.spatial.transform import Rotation
 
+from itcm.atomic import replace_path
 from itcm.errors import InvalidSetting, ItcmError
+from itcm.outputs import check_replace, create_partial
 
 JOINT_STATES_TOPIC = "/joint_states"
 MASTER_POSE_TOPIC = "/master/pose"
@@ -48,6 +53,9 @@ JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 POSE_TYPE = "geometry_msgs/msg/PoseStamped"
 JOY_TYPE = "sensor_msgs/msg/Joy"
 STORAGES: dict[str, StoragePlugin] = {"sqlite3": StoragePlugin.SQLITE3, "mcap": StoragePlugin.MCAP}
+# Sample time between commits [s]: a killed recording loses at most this much (plus
+# the samples of the period being written); issue 7 asks for no more than 5 s.
+CHUNK_S = 2.0
 
 _NS_PER_S = 1_000_000_000
 _MAX_STAMP_NS = (2**31) * _NS_PER_S  # builtin_interfaces/Time.sec is an int32
@@ -80,8 +88,11 @@ class BagWriter:
         path: folder of the bag to write.
         joint_names: (J,) names of the joints, the order of every `position`.
         storage: "sqlite3" (`<name>.db3`) or "mcap" (`<name>.mcap`).
+        chunk_s: sample time between commits of the sqlite3 database [s].
 
-    An existing bag at `path` stays until this one is closed, and is then replaced.
+    Raises:
+        itcm.outputs.OutputExists: `path` exists and was not claimed under the output
+            rule, or `path.partial` exists (another writer, or a killed one's leftover).
     """
 
     def __init__(
@@ -90,6 +101,7 @@ class BagWriter:
         joint_names: Sequence[str],
         *,
         storage: str = "sqlite3",
+        chunk_s: float = CHUNK_S,
     ) -> None:
         self.path = Path(path)
         if storage not in STORAGES:
@@ -99,28 +111,47 @@ class BagWriter:
             raise InvalidSetting(f"joint_names must be non-empty strings, got {names!r}")
         if len(set(names)) != len(names):
             raise InvalidSetting(f"joint_names must be unique, got {names!r}")
+        if not chunk_s > 0:
+            raise InvalidSetting(f"chunk_s must be > 0 [s], got {chunk_s}")
         self.joint_names = names
         self.storage = storage
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._staging = Path(
-            tempfile.mkdtemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
-        )
+        if os.path.lexists(self.path):
+            check_replace(self.path)  # refused now, not after the whole recording
+        self.partial = create_partial(self.path)
         try:
             self._writer: Writer | None = Writer(
-                self._staging / self.path.name,
+                self.partial / self.path.name,
                 version=Writer.VERSION_LATEST,
                 storage_plugin=STORAGES[storage],
             )
             self._writer.open()
+            # rosbags commits only on close; its sqlite3 connection is committed here
+            # every chunk. No fsync per chunk (a killed process loses nothing the
+            # kernel holds); the final commit in close() is synced.
+            self._db = self._writer.storage.conn if storage == "sqlite3" else None
+            if self._db is not None:
+                self._db.execute("PRAGMA synchronous=OFF")
             self._joint_states = self._writer.add_connection(
                 JOINT_STATES_TOPIC, JOINT_STATE_TYPE, typestore=_TYPESTORE
             )
         except BaseException:
-            shutil.rmtree(self._staging, ignore_errors=True)
+            shutil.rmtree(self.partial, ignore_errors=True)
             raise
+        self._chunk_ns = round(chunk_s * _NS_PER_S)
+        self._chunk_end: int | None = None
         self._master: tuple[Connection, Connection] | None = None
         self._no_values = np.zeros(0)
         self._no_axes = np.zeros(0, dtype=np.float32)
+
+    def _commit_before(self, stamp: int) -> None:
+        """Commit what was written when `stamp` [ns] starts a new chunk."""
+        if self._db is None:
+            return
+        if self._chunk_end is not None and stamp < self._chunk_end:
+            return
+        if self._chunk_end is not None:
+            self._db.commit()
+        self._chunk_end = stamp + self._chunk_ns
 
     @property
     def closed(self) -> bool:
@@ -169,6 +200,7 @@ class BagWriter:
             raise InvalidSetting(
                 f"position of {self.joint_names[bad[0]]} at stamp {stamp} ns is {q[bad[0]]}"
             )
+        self._commit_before(stamp)
         msg = _T[JOINT_STATE_TYPE](
             header=_header(stamp, ""),
             name=list(self.joint_names),
@@ -235,6 +267,9 @@ class BagWriter:
             raise InvalidSetting(
                 f"T_base_pen at stamp {stamps[k]} ns is not a finite rigid pose: {T[k]!r}"
             )
+        if not stamps:
+            return
+        self._commit_before(stamps[0])
         if self._master is None:
             self._master = (
                 writer.add_connection(MASTER_POSE_TOPIC, POSE_TYPE, typestore=_TYPESTORE),
@@ -259,20 +294,25 @@ class BagWriter:
             writer.write(joy_conn, stamp, _TYPESTORE.serialize_cdr(joy, JOY_TYPE))
 
     def close(self) -> None:
-        """Finish the bag and rename it onto `path`; calling it again does nothing.
+        """Finish the bag and move it onto `path`; calling it again does nothing.
 
-        If finishing fails, the temporary folder is removed and `path` is left as it was.
+        If finishing fails, `path` is left as it was and `path.partial` keeps what
+        was committed.
         """
+        if self._finish():
+            replace_path(self.partial / self.path.name, self.path)
+            self.partial.rmdir()
+
+    def _finish(self) -> bool:
+        """Close the bag in the partial folder; False if it was closed already."""
         writer, self._writer = self._writer, None
         if writer is None:
-            return
-        try:
-            writer.close()
-            if self.path.exists():  # an older bag: out of the way, removed with the staging
-                os.replace(self.path, self._staging / ".replaced")
-            os.replace(writer.path, self.path)
-        finally:
-            shutil.rmtree(self._staging, ignore_errors=True)
+            return False
+        if self._db is not None:
+            self._db.commit()
+            self._db.execute("PRAGMA synchronous=FULL")
+        writer.close()
+        return True
 
     def __enter__(self) -> Self:
         return self
@@ -283,4 +323,9 @@ class BagWriter:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        self.close()
+        """Close the bag; an interrupt (Ctrl-C, SIGTERM) moves it onto `path` as `close`
+        does, any other error leaves it closed in `path.partial` beside the error."""
+        if exc is None or isinstance(exc, KeyboardInterrupt):
+            self.close()
+        else:
+            self._finish()

@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from importlib.metadata import entry_points
 
 from itcm.errors import ItcmError
+from itcm.interrupts import exit_status, signal_name
 
 # (subcommand, module, function that adds it to the parser, extra it needs)
 BUILTIN_COMMANDS: tuple[tuple[str, str, str, str | None], ...] = (
@@ -73,9 +74,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ItcmError, OSError) as err:  # OSError: a path that can't be read or written
         print(f"itcm {args.command}: error: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"itcm {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as err:  # SIGINT, or itcm.interrupts.Terminated for SIGTERM
+        print(f"itcm {args.command}: interrupted ({signal_name(err)})", file=sys.stderr)
+        return exit_status(err)
 
 
 if __name__ == "__main__":

@@ -5,15 +5,28 @@ Pen (1 kHz) → static scaled mapping (+ recording filter) → whole-body contro
 robot joints, sim-time stamps) and the pen's own stream on `/master/pose`. A long
 sweep is cut into time shards, each an independent process with its own bag, all
 slices of one seeded schedule; the builder reads the shards as one recording.
+
+Outputs follow the rule of `itcm.outputs`: an existing `out` is replaced only with
+`overwrite` and only if it holds an earlier recording, and then whole (a folder
+never mixes two recordings). The recording is written in `out.partial/` (created
+exclusively: a second `record` into the same path is refused) and moved onto `out`
+when every bag is closed. SIGINT and SIGTERM close every bag with what was
+recorded and move it onto `out` before the interrupt goes on; a SIGKILL leaves
+`out.partial/` with the samples committed up to a few seconds before
+(`itcm.partial`). Shard workers die with their parent (PR_SET_PDEATHSIG) and stop
+within a simulated second when the parent is interrupted.
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import dataclasses
 import multiprocessing as mp
 import os
 import queue
-import shutil
+import signal
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -21,10 +34,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from rosbags.rosbag2 import Reader
 from tqdm import tqdm
 
-from itcm.bags import BagWriter
-from itcm.errors import InvalidSetting
+from itcm.atomic import replace_path
+from itcm.bags import JOINT_STATES_TOPIC, BagWriter
+from itcm.errors import InvalidSetting, ItcmError
+from itcm.interrupts import Terminated, terminate_raises
+from itcm.outputs import RECORDING, claimed, create_partial, write_manifest
 from sim.controller import ControllerSettings
 from sim.master import MasterDevice, MasterSettings
 from sim.physics import ROBOT_JOINTS, Physics
@@ -161,17 +178,25 @@ def shard_paths(out: Path, shards: int) -> list[Path]:
 
 
 def record(
-    scene: SceneSettings, settings: RecordSettings, out: Path, show_progress: bool = True
+    scene: SceneSettings,
+    settings: RecordSettings,
+    out: Path,
+    show_progress: bool = True,
+    overwrite: bool = False,
 ) -> list[ShardResult]:
-    """Record the whole sweep; shards run in parallel processes on the local cores.
+    """Record the whole sweep into `out`; shards run in parallel processes on the local cores.
 
-    Shard bags of an earlier recording at `out` that this one would not overwrite
-    are removed first, so the folder never mixes two recordings.
+    Args:
+        overwrite: replace an earlier recording at `out` (a bag folder, or a folder
+            of shard bags that `record` wrote); anything else there is kept.
+
+    Raises:
+        itcm.outputs.OutputExists: `out` exists and may not be replaced, or
+            `out.partial` exists (a recording into `out` is running or was killed).
+        KeyboardInterrupt: SIGINT, or `itcm.interrupts.Terminated` for SIGTERM,
+            after the bags were closed and moved onto `out`.
     """
-    paths = shard_paths(Path(out), settings.shards)
-    if settings.shards > 1 and Path(out).is_dir():
-        for stale in set(Path(out).glob("shard_*")) - set(paths):
-            shutil.rmtree(stale)
+    out = Path(out)
     bar = tqdm(
         total=settings.duration,
         unit="sim s",
@@ -179,30 +204,129 @@ def record(
         bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}]",
     )
     try:
-        if settings.shards == 1:
-            return [record_shard(scene, settings, 0, paths[0], _BarQueue(bar))]
-        workers = settings.workers or os.cpu_count() or 1
-        ctx = mp.get_context("spawn")
-        # One shard per core: keep each worker's BLAS to one thread (inherited at spawn).
-        for var in _THREAD_VARS:
-            os.environ.setdefault(var, "1")
-        with (
-            ctx.Manager() as manager,
-            ProcessPoolExecutor(min(workers, settings.shards), ctx) as pool,
-        ):
-            queue = manager.Queue()
-            futures = [
-                pool.submit(record_shard, scene, settings, i, p, queue) for i, p in enumerate(paths)
-            ]
-            while not all(f.done() for f in futures):
-                _drain(queue, bar, timeout=0.2)
-            _drain(queue, bar, timeout=0.0)
-            return [f.result() for f in futures]
+        with claimed([(out, RECORDING)], overwrite=overwrite), terminate_raises():
+            if settings.shards == 1:
+                return [record_shard(scene, settings, 0, out, _BarQueue(bar))]
+            return _record_shards(scene, settings, out, bar)
     finally:
         bar.close()
 
 
+def _record_shards(
+    scene: SceneSettings, settings: RecordSettings, out: Path, bar: tqdm
+) -> list[ShardResult]:
+    """The shards in worker processes, into `out.partial/`, then moved onto `out`."""
+    partial = create_partial(out)
+    paths = shard_paths(partial, settings.shards)
+    try:
+        results = _run_workers(scene, settings, paths, bar)
+    except KeyboardInterrupt:
+        _finish(partial, out, paths)
+        raise
+    _finish(partial, out, paths)
+    return [dataclasses.replace(r, path=str(out / Path(r.path).name)) for r in results]
+
+
+def _finish(partial: Path, out: Path, paths: list[Path]) -> None:
+    """Move the closed shard bags in `partial` onto `out` (a failure leaves them there)."""
+    if any(partial.glob("*.partial")):
+        raise ItcmError(f"{partial}: a shard was not closed; what it committed stays there")
+    if any(p.is_dir() for p in paths):
+        write_manifest(partial, "record")
+        replace_path(partial, out)
+
+
+def _run_workers(
+    scene: SceneSettings, settings: RecordSettings, paths: list[Path], bar: tqdm
+) -> list[ShardResult]:
+    workers = settings.workers or os.cpu_count() or 1
+    ctx = mp.get_context("spawn")
+    # One shard per core: keep each worker's BLAS to one thread (inherited at spawn).
+    for var in _THREAD_VARS:
+        os.environ.setdefault(var, "1")
+    progress, stop = ctx.Queue(), ctx.Event()
+    with ProcessPoolExecutor(
+        min(workers, len(paths)),
+        ctx,
+        initializer=_init_worker,
+        initargs=(progress, stop, os.getpid()),
+    ) as pool:
+        futures = [pool.submit(_worker_shard, scene, settings, i, p) for i, p in enumerate(paths)]
+        pids: set[int] = set()
+        try:
+            while not all(f.done() for f in futures):
+                _drain(progress, bar, pids, timeout=0.2)
+        except BaseException:
+            stop.set()  # a shard not yet begun never begins
+            for f in futures:
+                f.cancel()
+            _drain(progress, bar, pids, timeout=0.0)
+            for pid in pids:  # a running shard closes its bag now
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGTERM)
+            raise
+        _drain(progress, bar, pids, timeout=0.0)
+        return [f.result() for f in futures]
+
+
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+class _WorkerProgress:
+    """A worker's progress: `put(seconds)` to the parent; stops the shard once asked to
+    (in case the parent's SIGTERM to this worker went astray)."""
+
+    def __init__(self, progress: Any, stop: Any) -> None:
+        self.progress, self.stop = progress, stop
+
+    def put(self, seconds: float) -> None:
+        self.progress.put(seconds)
+        if self.stop.is_set():
+            raise Terminated("the recording was stopped")
+
+
+_worker: dict[str, Any] = {}  # the worker process's progress sink and state
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    if _worker.get("running"):
+        raise Terminated("signal SIGTERM")  # the shard's bag closes on the way out
+    os._exit(128 + signum)  # idle: nothing to close
+
+
+def _init_worker(progress: Any, stop: Any, parent: int) -> None:
+    """Set up a shard worker: dies with its parent, SIGTERM closes the bag, Ctrl-C to the parent."""
+    if sys.platform.startswith("linux"):  # the parent's death sends this process SIGTERM
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the workers (`stop`)
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    progress.cancel_join_thread()  # never block at exit on progress nobody reads
+    progress.put(("pid", os.getpid()))
+    _worker.update(progress=_WorkerProgress(progress, stop), stop=stop)
+
+
+def _worker_shard(scene: SceneSettings, record: RecordSettings, index: int, path: Path) -> Any:
+    """`record_shard` in a worker process, unless the recording was stopped meanwhile."""
+    if _worker["stop"].is_set():
+        raise Terminated("the recording was stopped before this shard began")
+    _worker["running"] = True
+    try:
+        return record_shard(scene, record, index, path, _worker["progress"])
+    finally:
+        _worker["running"] = False
+
+
+def kept_joint_states(out: Path) -> int:
+    """`/joint_states` messages in the bag (or the folder of shard bags) at `out`."""
+    bags = [out] if (out / "metadata.yaml").is_file() else sorted(out.glob("shard_*"))
+    count = 0
+    for bag in bags:
+        with Reader(bag) as reader:
+            count += sum(c.msgcount for c in reader.connections if c.topic == JOINT_STATES_TOPIC)
+    return count
 
 
 class _BarQueue:
@@ -215,11 +339,15 @@ class _BarQueue:
         self.bar.update(seconds)
 
 
-def _drain(progress: Any, bar: tqdm, timeout: float) -> None:
-    """Move every progress report waiting in `progress` into the bar."""
+def _drain(progress: Any, bar: tqdm, pids: set[int], timeout: float) -> None:
+    """Move every report waiting in `progress` into the bar (seconds) or `pids` (a worker's)."""
     try:
-        bar.update(progress.get(timeout=timeout) if timeout else progress.get_nowait())
+        report = progress.get(timeout=timeout) if timeout else progress.get_nowait()
         while True:
-            bar.update(progress.get_nowait())
+            if isinstance(report, tuple):
+                pids.add(report[1])
+            else:
+                bar.update(report)
+            report = progress.get_nowait()
     except queue.Empty:
         pass

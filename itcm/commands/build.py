@@ -1,11 +1,13 @@
 """`itcm build`: recordings → ITCM file; `itcm export`: a map file → text and PNG.
 
-    itcm build BAGS... --out MAP [--scenario FILE] [--png PATH] [--text PATH]
-    itcm export MAP [--text PATH] [--png PATH]
+    itcm build BAGS... --out MAP [--scenario FILE] [--png PATH] [--text PATH] [--overwrite]
+    itcm export MAP [--text PATH] [--png PATH] [--overwrite]
 
 A scenario file's `[build]` table sets `BuildSettings`, its `[robot]` table
 `RobotSettings`. Every output is written atomically, and only after the whole map
-is built, so a bad recording leaves no file behind.
+is built, so a bad recording leaves no file behind. Outputs follow `itcm.outputs`:
+an existing one is an error unless `--overwrite` is given and it is an earlier
+output of the same kind; an input is never an output.
 """
 
 from __future__ import annotations
@@ -18,12 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
+from itcm import outputs
 from itcm.builder import BuildSettings, build_map
 from itcm.errors import InvalidSetting
+from itcm.inputs import read_recordings, recording_paths
 from itcm.map import ItcmMap
 from itcm.mapfile import export_text, load_map, save_map
 from itcm.plot import plot_map
-from itcm.recording import expand_paths, load_recording
 from itcm.robot import RobotSettings, TiagoKinematics
 from itcm.settings import from_dict, load_toml
 
@@ -101,23 +104,29 @@ def build_and_write(
 
 def run_build(args: argparse.Namespace) -> int:
     settings, robot = load_scenario(args.scenario)
-    paths = expand_paths(args.bags)
-    _stage(f"reading {len(paths)} recording(s)")
-    recording = load_recording(paths)
-    _stage(
-        f"building the map from {len(recording)} samples "
-        f"({recording.duration_s / 60:.1f} min of recording)"
-    )
-    itcm_map, seconds = build_and_write(
-        recording.arm(),
-        recording.lift(),
-        TiagoKinematics(robot),
-        settings,
-        args.out,
-        recording.sources,
-        args.png,
-        args.text,
-    )
+    paths = recording_paths(args.bags)
+    inputs = [*args.bags, *paths, *([args.scenario] if args.scenario else [])]
+    with outputs.claimed(
+        [(args.out, outputs.MAP), (args.png, outputs.PNG), (args.text, outputs.TEXT_MAP)],
+        overwrite=args.overwrite,
+        inputs=inputs,
+    ):
+        _stage(f"reading {len(paths)} recording(s)")
+        recording = read_recordings(paths, warn=_stage)
+        _stage(
+            f"building the map from {len(recording)} samples "
+            f"({recording.duration_s / 60:.1f} min of recording)"
+        )
+        itcm_map, seconds = build_and_write(
+            recording.arm(),
+            recording.lift(),
+            TiagoKinematics(robot),
+            settings,
+            args.out,
+            recording.sources,
+            args.png,
+            args.text,
+        )
     print(summary(itcm_map, seconds))
     return 0
 
@@ -125,13 +134,26 @@ def run_build(args: argparse.Namespace) -> int:
 def run_export(args: argparse.Namespace) -> int:
     if not (args.text or args.png):
         raise InvalidSetting("give --text PATH and/or --png PATH")
-    itcm_map = load_map(args.map)
-    if args.text:
-        export_text(itcm_map, args.text)
-    if args.png:
-        plot_map(itcm_map, args.png)
+    with outputs.claimed(
+        [(args.png, outputs.PNG), (args.text, outputs.TEXT_MAP)],
+        overwrite=args.overwrite,
+        inputs=[args.map],
+    ):
+        itcm_map = load_map(args.map)
+        if args.text:
+            export_text(itcm_map, args.text)
+        if args.png:
+            plot_map(itcm_map, args.png)
     print(summary(itcm_map))
     return 0
+
+
+def _add_overwrite(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace earlier outputs of the same kind (never other files or an input)",
+    )
 
 
 def add_build_command(sub: argparse._SubParsersAction) -> None:
@@ -143,8 +165,9 @@ def add_build_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("bags", nargs="+", metavar="BAGS", help="recordings to read")
     p.add_argument("--out", required=True, metavar="MAP", help="map file to write (.npz)")
     p.add_argument("--scenario", metavar="FILE", help="scenario TOML ([build], [robot])")
-    p.add_argument("--png", metavar="PATH", help="also write a top-down picture")
-    p.add_argument("--text", metavar="PATH", help="also write the thesis' text format")
+    p.add_argument("--png", metavar="PATH", help="also write a top-down picture (.png)")
+    p.add_argument("--text", metavar="PATH", help="also write the thesis' text format (.txt)")
+    _add_overwrite(p)
     p.set_defaults(func=run_build)
 
 
@@ -155,6 +178,7 @@ def add_export_command(sub: argparse._SubParsersAction) -> None:
         description="Convert a map file to the thesis' text format and/or a picture.",
     )
     p.add_argument("map", metavar="MAP", help="map file written by `itcm build`")
-    p.add_argument("--text", metavar="PATH", help="text map to write")
-    p.add_argument("--png", metavar="PATH", help="picture to write")
+    p.add_argument("--text", metavar="PATH", help="text map to write (.txt)")
+    p.add_argument("--png", metavar="PATH", help="picture to write (.png)")
+    _add_overwrite(p)
     p.set_defaults(func=run_export)

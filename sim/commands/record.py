@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
+from itcm.interrupts import signal_name
+from itcm.outputs import partial_path
 from itcm.settings import from_dict, load_toml
 from sim.commands.scene import scene_settings
-from sim.recorder import RecordSettings, record
+from sim.recorder import RecordSettings, kept_joint_states, record
 
 
 def record_settings(scenario: str | None, **overrides: object) -> RecordSettings:
@@ -35,7 +38,12 @@ def _record(args: argparse.Namespace) -> int:
         strategy=args.strategy,
         no_filter=args.no_filter,
     )
-    results = record(scene_settings(args.scenario), settings, Path(args.out))
+    out = Path(args.out)
+    try:
+        results = record(scene_settings(args.scenario), settings, out, overwrite=args.overwrite)
+    except KeyboardInterrupt as err:
+        print(f"itcm record: {signal_name(err)}: {_kept(out, settings)}", file=sys.stderr)
+        raise
     sim = sum(r.sim_seconds for r in results)
     wall = max(r.wall_seconds for r in results)
     print(
@@ -53,14 +61,29 @@ def _record(args: argparse.Namespace) -> int:
     return 0
 
 
+def _kept(out: Path, settings: RecordSettings) -> str:
+    """What an interrupted recording kept, for a person."""
+    partial = partial_path(out)
+    if partial.exists():
+        return f"nothing moved to {out}; what was committed is in {partial}"
+    if not out.exists():
+        return "nothing was recorded"
+    n = kept_joint_states(out)
+    return (
+        f"the recording at {out} is closed and keeps {n} joint states "
+        f"({n / settings.joint_state_hz:.1f} s of the sweep)"
+    )
+
+
 def add_record_command(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "record",
         help="sweep the workspace through the telemanipulation chain into ROS 2 bags",
         description="A scripted virtual master sweeps its workspace; the whole-body "
         "controller drives the simulated arm; /joint_states (50 Hz) and the master's "
-        "pose stream are written to a ROS 2 bag (one per shard). Interrupting keeps "
-        "what was recorded so far.",
+        "pose stream are written to a ROS 2 bag (one per shard). The bag is written in "
+        "OUT.partial/ and moved to OUT when closed; Ctrl-C or SIGTERM keeps what was "
+        "recorded so far, a killed recording leaves OUT.partial/ (itcm build reads it).",
     )
     p.add_argument("scenario", nargs="?", help="scenario TOML with a [record] table")
     p.add_argument("--minutes", type=float, help="sweep duration [min]")
@@ -70,4 +93,9 @@ def add_record_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--shards", type=int, help="independent time slices (parallel processes)")
     p.add_argument("--workers", type=int, help="processes (default: all cores)")
     p.add_argument("--no-filter", action="store_true", help="record without the height filter")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an earlier recording at --out (never other files)",
+    )
     p.set_defaults(func=_record)

@@ -1,0 +1,182 @@
+"""`itcm record` under signals: SIGTERM, SIGINT and SIGKILL, single and sharded.
+
+Each recording runs as a real `itcm record` process; its progress bar (tqdm, every
+simulated second with TQDM_MININTERVAL=0) says how far the sweep has got.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from itcm.recording import load_recording
+from tests.paths import ROOT
+
+_PROGRESS = re.compile(r"(\d+)/\d+ sim s")
+
+
+class Recording:
+    """An `itcm record` subprocess whose simulated seconds are read as they advance."""
+
+    def __init__(self, *args: str) -> None:
+        env = {**os.environ, "TQDM_MININTERVAL": "0", "PYTHONPATH": str(ROOT)}
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "itcm.cli", "record", *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            env=env,
+        )
+        self.stderr = b""
+        self._lock = threading.Lock()
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stderr is not None
+        while chunk := self.proc.stderr.read1(4096):
+            with self._lock:
+                self.stderr += chunk
+
+    @property
+    def seconds(self) -> int:
+        """The last simulated second reported (its samples are written)."""
+        with self._lock:
+            found = _PROGRESS.findall(self.stderr.decode(errors="replace"))
+        return int(found[-1]) if found else 0
+
+    def wait_for(self, seconds: float, timeout: float = 120.0) -> None:
+        end = time.monotonic() + timeout
+        while self.seconds < seconds:
+            assert self.proc.poll() is None, self.text
+            assert time.monotonic() < end, f"no {seconds} s simulated in {timeout} s"
+            time.sleep(0.02)
+
+    def finish(self, timeout: float = 60.0) -> int:
+        rc = self.proc.wait(timeout)
+        self._reader.join(5)
+        return rc
+
+    @property
+    def text(self) -> str:
+        with self._lock:
+            return self.stderr.decode(errors="replace")
+
+
+def _children(pid: int) -> list[int]:
+    """Shard workers of `pid` (spawned multiprocessing children)."""
+    found = []
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        for child in Path(f"/proc/{pid}/task/{tid}/children").read_text().split():
+            cmd = Path(f"/proc/{child}/cmdline").read_bytes()
+            if b"multiprocessing.spawn" in cmd:
+                found.append(int(child))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state not in ("Z", "X")
+
+
+def _build(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "itcm.cli", "build", *args],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        timeout=120,
+    )
+
+
+def test_sigterm_closes_the_bag_complete_up_to_the_signal(tmp_path):
+    out = tmp_path / "cut"
+    rec = Recording("--minutes", "1", "--out", str(out))
+    rec.wait_for(3)
+    second = Recording("--minutes", "0.05", "--out", str(out))  # the same --out, meanwhile
+    assert second.finish() == 2
+    assert f"{out}.partial" in second.text and "another `itcm record`" in second.text
+    reached = rec.seconds
+    rec.proc.send_signal(signal.SIGTERM)
+    assert rec.finish() == 128 + signal.SIGTERM
+    kept = int(re.search(r"keeps (\d+) joint states", rec.text).group(1))
+    assert "SIGTERM" in rec.text and f"recording at {out} is closed" in rec.text
+    samples = load_recording([out])
+    assert len(samples) == kept >= 50 * reached  # every sample up to the signal
+    np.testing.assert_array_equal(np.diff(samples.stamps), 20_000_000)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cut"]
+
+
+def test_sigkill_leaves_all_but_the_last_seconds_readable(tmp_path):
+    out = tmp_path / "killed"
+    rec = Recording("--minutes", "1", "--out", str(out))
+    rec.wait_for(10 + random.uniform(0.0, 4.0))
+    rec.proc.send_signal(signal.SIGSTOP)  # frozen: what it reported is where it is
+    time.sleep(0.3)
+    reached = rec.seconds + 1  # the samples of at most one more second were written
+    rec.proc.send_signal(signal.SIGKILL)
+    assert rec.finish() == -signal.SIGKILL
+    partial = tmp_path / "killed.partial"
+    assert not out.exists() and partial.is_dir()
+    before = {p: p.read_bytes() for p in partial.rglob("*") if p.is_file()}
+    built = _build(str(partial), "--out", str(tmp_path / "map.npz"))
+    assert built.returncode == 0, built.stderr
+    assert "warning" in built.stderr and "partial recording" in built.stderr
+    n = int(re.search(r"samples read (\d+)", built.stdout).group(1))
+    print(f"killed after {reached} s simulated; {n / 50:.2f} s of samples readable")
+    assert 50 * (reached - 5) <= n <= 50 * reached
+    assert {p: p.read_bytes() for p in partial.rglob("*") if p.is_file()} == before
+    again = Recording("--minutes", "0.05", "--out", str(out))  # names the leftover
+    assert again.finish() == 2 and f"{partial}" in again.text
+    assert "killed" in again.text and f"itcm build {partial}" in again.text
+
+
+def test_workers_die_with_their_parent(tmp_path):
+    out = tmp_path / "sharded"
+    rec = Recording("--minutes", "1", "--shards", "2", "--workers", "2", "--out", str(out))
+    rec.wait_for(2)
+    workers = _children(rec.proc.pid)
+    assert len(workers) == 2
+    rec.proc.send_signal(signal.SIGKILL)
+    rec.finish()
+    killed = time.monotonic()
+    while any(_alive(w) for w in workers) and time.monotonic() - killed < 10:
+        time.sleep(0.02)
+    died = time.monotonic() - killed
+    print(f"shard workers gone {died:.2f} s after their parent was killed")
+    assert died < 2.0
+    shards = sorted((tmp_path / "sharded.partial").iterdir())
+    assert [s.name for s in shards] == ["shard_000", "shard_001"]  # each closed its bag
+    assert all((s / "metadata.yaml").is_file() for s in shards)
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_parent_signal_stops_the_workers_within_a_second(tmp_path, signum):
+    out = tmp_path / "sharded"
+    rec = Recording("--minutes", "1", "--shards", "2", "--workers", "2", "--out", str(out))
+    rec.wait_for(2)
+    workers = _children(rec.proc.pid)
+    rec.proc.send_signal(signum)
+    sent = time.monotonic()
+    while any(_alive(w) for w in workers) and time.monotonic() - sent < 10:
+        time.sleep(0.01)
+    stopped = time.monotonic() - sent
+    assert rec.finish() == 128 + signum
+    print(f"{signal.Signals(signum).name}: workers gone after {stopped:.2f} s")
+    assert stopped < 1.0
+    assert signal.Signals(signum).name in rec.text and "closed and keeps" in rec.text
+    assert sorted(p.name for p in out.iterdir()) == ["itcm-output.json", "shard_000", "shard_001"]
+    kept = int(re.search(r"keeps (\d+) joint states", rec.text).group(1))
+    assert len(load_recording([out])) == kept >= 50 * 2
