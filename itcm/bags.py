@@ -43,6 +43,7 @@ from scipy.spatial.transform import Rotation
 
 from itcm.atomic import replace_path
 from itcm.errors import InvalidSetting, ItcmError
+from itcm.interrupts import uninterrupted
 from itcm.outputs import check_replace, create_partial
 
 JOINT_STATES_TOPIC = "/joint_states"
@@ -208,7 +209,9 @@ class BagWriter:
             velocity=self._vector("velocity", velocity, stamp),
             effort=self._vector("effort", effort, stamp),
         )
-        writer.write(self._joint_states, stamp, _TYPESTORE.serialize_cdr(msg, JOINT_STATE_TYPE))
+        data = _TYPESTORE.serialize_cdr(msg, JOINT_STATE_TYPE)
+        with uninterrupted():  # the message and its count in the metadata, or neither
+            writer.write(self._joint_states, stamp, data)
 
     def write_master(
         self, stamp_ns: int, T_base_pen: np.ndarray, coupled: bool, gripper: bool
@@ -270,15 +273,21 @@ class BagWriter:
         if not stamps:
             return
         self._commit_before(stamps[0])
-        if self._master is None:
-            self._master = (
-                writer.add_connection(MASTER_POSE_TOPIC, POSE_TYPE, typestore=_TYPESTORE),
-                writer.add_connection(MASTER_BUTTONS_TOPIC, JOY_TYPE, typestore=_TYPESTORE),
-            )
-        pose_conn, joy_conn = self._master
         quats = Rotation.from_matrix(R).as_quat().tolist()  # (x, y, z, w)
         positions = T[:, :3, 3].tolist()
         pressed = buttons.astype(bool).astype(np.int32)
+        with uninterrupted():
+            self._write_master(writer, stamps, positions, quats, pressed)
+
+    def _write_master(
+        self,
+        writer: Writer,
+        stamps: list[int],
+        positions: list[list[float]],
+        quats: list[list[float]],
+        pressed: np.ndarray,
+    ) -> None:
+        pose_conn, joy_conn = self._master or self._add_master(writer)
         for stamp, (x, y, z), (qx, qy, qz, qw), b in zip(
             stamps, positions, quats, pressed, strict=True
         ):
@@ -293,15 +302,23 @@ class BagWriter:
             writer.write(pose_conn, stamp, _TYPESTORE.serialize_cdr(pose, POSE_TYPE))
             writer.write(joy_conn, stamp, _TYPESTORE.serialize_cdr(joy, JOY_TYPE))
 
+    def _add_master(self, writer: Writer) -> tuple[Connection, Connection]:
+        self._master = (
+            writer.add_connection(MASTER_POSE_TOPIC, POSE_TYPE, typestore=_TYPESTORE),
+            writer.add_connection(MASTER_BUTTONS_TOPIC, JOY_TYPE, typestore=_TYPESTORE),
+        )
+        return self._master
+
     def close(self) -> None:
         """Finish the bag and move it onto `path`; calling it again does nothing.
 
         If finishing fails, `path` is left as it was and `path.partial` keeps what
-        was committed.
+        was committed. A signal during closing waits until the bag is closed.
         """
-        if self._finish():
-            replace_path(self.partial / self.path.name, self.path)
-            self.partial.rmdir()
+        with uninterrupted():
+            if self._finish():
+                replace_path(self.partial / self.path.name, self.path)
+                self.partial.rmdir()
 
     def _finish(self) -> bool:
         """Close the bag in the partial folder; False if it was closed already."""
@@ -328,4 +345,5 @@ class BagWriter:
         if exc is None or isinstance(exc, KeyboardInterrupt):
             self.close()
         else:
-            self._finish()
+            with uninterrupted():
+                self._finish()

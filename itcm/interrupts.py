@@ -1,9 +1,12 @@
 """Signals as exceptions: SIGTERM stops a command the way Ctrl-C (SIGINT) does.
 
 `timeout`, systemd and container stops send SIGTERM; Python's default is to die on
-the spot, so a recording would lose its unclosed bag. Inside `terminate_raises()`
-SIGTERM raises `Terminated` instead, a KeyboardInterrupt: every `with` block (a bag
-being written) closes on the way out, and the command line reports it.
+the spot, so a recording would lose its unclosed bag. Inside `signals_raise()`
+SIGTERM raises `Terminated`, a KeyboardInterrupt, and SIGINT raises
+KeyboardInterrupt as usual: every `with` block (a bag being written) closes on the
+way out, and the command line reports it. Within `uninterrupted()` (a message being
+written with its count, a bag being closed) the exception waits until the block
+ends, so a bag's contents and its metadata always agree.
 """
 
 from __future__ import annotations
@@ -19,8 +22,32 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM was received (exit status 143, 128 + the signal number)."""
 
 
-def _raise_terminated(signum: int, frame: FrameType | None) -> None:
-    raise Terminated(f"signal {signal.Signals(signum).name}")
+_held: dict[str, int | KeyboardInterrupt | None] = {"depth": 0, "pending": None}
+
+
+def raise_signal(signum: int, frame: FrameType | None = None) -> None:
+    """Signal handler: raise KeyboardInterrupt (SIGINT) or Terminated (others), or hold it."""
+    err = (
+        KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signal.Signals(signum).name)
+    )
+    if _held["depth"]:
+        _held["pending"] = err
+    else:
+        raise err
+
+
+@contextlib.contextmanager
+def uninterrupted() -> Iterator[None]:
+    """Hold a signal that arrives within the block; raise it once the block has ended."""
+    _held["depth"] = int(_held["depth"] or 0) + 1
+    try:
+        yield
+    finally:
+        _held["depth"] = int(_held["depth"] or 0) - 1
+        pending = _held["pending"]
+        if not _held["depth"] and isinstance(pending, KeyboardInterrupt):
+            _held["pending"] = None
+            raise pending
 
 
 def exit_status(err: KeyboardInterrupt) -> int:
@@ -33,13 +60,17 @@ def signal_name(err: KeyboardInterrupt) -> str:
 
 
 @contextlib.contextmanager
-def terminate_raises() -> Iterator[None]:
-    """Within the block, SIGTERM raises `Terminated` (main thread only; elsewhere a no-op)."""
+def signals_raise() -> Iterator[None]:
+    """Within the block SIGINT and SIGTERM raise (see the module docstring).
+
+    Only the main thread receives signals; elsewhere this does nothing.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    previous = {s: signal.signal(s, raise_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)

@@ -40,7 +40,7 @@ from tqdm import tqdm
 from itcm.atomic import replace_path
 from itcm.bags import JOINT_STATES_TOPIC, BagWriter
 from itcm.errors import InvalidSetting, ItcmError
-from itcm.interrupts import Terminated, terminate_raises
+from itcm.interrupts import Terminated, raise_signal, signals_raise
 from itcm.outputs import RECORDING, claimed, create_partial, write_manifest
 from sim.controller import ControllerSettings
 from sim.master import MasterDevice, MasterSettings
@@ -204,7 +204,7 @@ def record(
         bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}]",
     )
     try:
-        with claimed([(out, RECORDING)], overwrite=overwrite), terminate_raises():
+        with claimed([(out, RECORDING)], overwrite=overwrite), signals_raise():
             if settings.shards == 1:
                 return [record_shard(scene, settings, 0, out, _BarQueue(bar))]
             return _record_shards(scene, settings, out, bar)
@@ -291,8 +291,9 @@ _worker: dict[str, Any] = {}  # the worker process's progress sink and state
 
 def _on_sigterm(signum: int, frame: Any) -> None:
     if _worker.get("running"):
-        raise Terminated("signal SIGTERM")  # the shard's bag closes on the way out
-    os._exit(128 + signum)  # idle: nothing to close
+        raise_signal(signum, frame)  # the shard's bag closes on the way out
+    else:
+        os._exit(128 + signum)  # idle: nothing to close
 
 
 def _init_worker(progress: Any, stop: Any, parent: int) -> None:
@@ -305,7 +306,7 @@ def _init_worker(progress: Any, stop: Any, parent: int) -> None:
     signal.signal(signal.SIGTERM, _on_sigterm)
     progress.cancel_join_thread()  # never block at exit on progress nobody reads
     progress.put(("pid", os.getpid()))
-    _worker.update(progress=_WorkerProgress(progress, stop), stop=stop)
+    _worker.update(progress=_WorkerProgress(progress, stop), stop=stop, parent=parent)
 
 
 def _worker_shard(scene: SceneSettings, record: RecordSettings, index: int, path: Path) -> Any:
@@ -315,6 +316,8 @@ def _worker_shard(scene: SceneSettings, record: RecordSettings, index: int, path
     _worker["running"] = True
     try:
         return record_shard(scene, record, index, path, _worker["progress"])
+    except KeyboardInterrupt:  # stopped: the bag is closed; nothing more to do or report
+        os._exit(128 + signal.SIGTERM)
     finally:
         _worker["running"] = False
 

@@ -91,6 +91,14 @@ def _alive(pid: int) -> bool:
     return state not in ("Z", "X")
 
 
+def _wait_for_shards(partial: Path, timeout: float = 60.0) -> None:
+    """Until both shards have their bag open in `partial`."""
+    end = time.monotonic() + timeout
+    while not all((partial / f"shard_00{i}.partial").is_dir() for i in (0, 1)):
+        assert time.monotonic() < end, f"the shards did not start in {timeout} s"
+        time.sleep(0.02)
+
+
 def _build(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "itcm.cli", "build", *args],
@@ -146,15 +154,16 @@ def test_sigkill_leaves_all_but_the_last_seconds_readable(tmp_path):
 def test_workers_die_with_their_parent(tmp_path):
     out = tmp_path / "sharded"
     rec = Recording("--minutes", "1", "--shards", "2", "--workers", "2", "--out", str(out))
+    _wait_for_shards(tmp_path / "sharded.partial")
     rec.wait_for(2)
     workers = _children(rec.proc.pid)
     assert len(workers) == 2
     rec.proc.send_signal(signal.SIGKILL)
-    rec.finish()
     killed = time.monotonic()
     while any(_alive(w) for w in workers) and time.monotonic() - killed < 10:
-        time.sleep(0.02)
+        time.sleep(0.01)
     died = time.monotonic() - killed
+    rec.finish()
     print(f"shard workers gone {died:.2f} s after their parent was killed")
     assert died < 2.0
     shards = sorted((tmp_path / "sharded.partial").iterdir())
@@ -166,8 +175,10 @@ def test_workers_die_with_their_parent(tmp_path):
 def test_parent_signal_stops_the_workers_within_a_second(tmp_path, signum):
     out = tmp_path / "sharded"
     rec = Recording("--minutes", "1", "--shards", "2", "--workers", "2", "--out", str(out))
+    _wait_for_shards(tmp_path / "sharded.partial")
     rec.wait_for(2)
     workers = _children(rec.proc.pid)
+    assert len(workers) == 2
     rec.proc.send_signal(signum)
     sent = time.monotonic()
     while any(_alive(w) for w in workers) and time.monotonic() - sent < 10:

@@ -1,13 +1,14 @@
 """`itcm plan`: a scenario's task and a map file → where the robot should stand.
 
-    itcm plan SCENARIO --map MAP [--png PATH] [--json PATH] [--lift-limits LO HI]
+    itcm plan SCENARIO --map MAP [--png PATH] [--json PATH] [--lift-limits LO HI] [--overwrite]
 
 Reads the scenario's `[task]` table (with its `[task.world]` pose of the task frame),
 the map with `itcm.mapfile.load_map` (refused if it belongs to another robot than the
 scenario's `[robot]`), merges the TS-ITCM, prints the best and worst
 base pose in the task frame and in the world, and writes a top-down PNG and a JSON
 of the result (both atomically; by default beside the map, named after the map and
-the scenario).
+the scenario). Existing outputs are replaced only under the rule of `itcm.outputs`
+(`--overwrite`, and an earlier PNG or JSON file there).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from itcm import outputs
 from itcm.atomic import atomic_path
 from itcm.commands.build import load_robot
 from itcm.map import ItcmMap
@@ -136,18 +138,23 @@ def result_json(
 
 def run_plan(args: argparse.Namespace) -> int:
     scenario, map_path = Path(args.scenario), Path(args.map)
-    settings = load_task_settings(scenario)
-    robot = TiagoKinematics(load_robot(scenario))
-    itcm_map = load_map(map_path, robot_hash=robot.model_hash)
-    task, tm = plan(itcm_map, settings, tuple(args.lift_limits))
     stem = f"{map_path.stem}.{scenario.stem}.plan"
     png = Path(args.png) if args.png else map_path.with_name(stem + ".png")
     out = Path(args.json) if args.json else map_path.with_name(stem + ".json")
-    plot_task_map(tm, task, png, keep_out=settings.keep_out)
-    data = result_json(scenario, map_path, itcm_map, task, settings, tm)
-    data["png"] = str(png)
-    with atomic_path(out, suffix=".json") as tmp:
-        tmp.write_text(json.dumps(data, indent=1) + "\n")
+    with outputs.claimed(
+        [(png, outputs.PNG), (out, outputs.JSON)],
+        overwrite=args.overwrite,
+        inputs=[scenario, map_path],
+    ):
+        settings = load_task_settings(scenario)
+        robot = TiagoKinematics(load_robot(scenario))
+        itcm_map = load_map(map_path, robot_hash=robot.model_hash)
+        task, tm = plan(itcm_map, settings, tuple(args.lift_limits))
+        plot_task_map(tm, task, png, keep_out=settings.keep_out)
+        data = result_json(scenario, map_path, itcm_map, task, settings, tm)
+        data["png"] = str(png)
+        with atomic_path(out, suffix=".json") as tmp:
+            tmp.write_text(json.dumps(data, indent=1) + "\n")
     print(summary(itcm_map, task, tm))
     print(f"wrote {png} and {out}")
     return 0
@@ -164,6 +171,11 @@ def add_plan_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--map", required=True, metavar="MAP", help="map file written by `itcm build`")
     p.add_argument("--png", metavar="PATH", help="picture to write (default: beside the map)")
     p.add_argument("--json", metavar="PATH", help="result to write (default: beside the map)")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an earlier picture and result (never other files or an input)",
+    )
     p.add_argument(
         "--lift-limits",
         nargs=2,

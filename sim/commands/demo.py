@@ -3,7 +3,8 @@
 record (a short seeded sweep through the chain) → build (the ITCM) → plan (the
 paper's pick-and-place) → replay (the best and worst base pose tried in the scene
 with the table and cup, filmed from the head camera). Each step runs the same
-subcommand a user would type; every file lands in one output folder.
+subcommand a user would type; every file lands in one output folder, marked as the
+demo's (`itcm.outputs.MANIFEST`): an existing one is replaced only with `--overwrite`.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from itcm import outputs
 from itcm.atomic import atomic_path
 from itcm.cli import main as itcm
 from itcm.errors import ItcmError
@@ -34,14 +36,39 @@ def _run(*args: str) -> None:
         raise ItcmError(f"`itcm {' '.join(args)}` failed (see above)")
 
 
-def run_demo(out: Path, minutes: float, scenario: Path, shards: int) -> dict[str, Any]:
-    """Run the pipeline into `out`; returns the summary also written to `demo.json`."""
+def run_demo(
+    out: Path, minutes: float, scenario: Path, shards: int, overwrite: bool = False
+) -> dict[str, Any]:
+    """Run the pipeline into `out`; returns the summary also written to `demo.json`.
+
+    `overwrite` replaces an earlier demo's folder (and, inside it, its outputs).
+    """
+    with outputs.claimed(
+        [(out, outputs.output_folder("demo"))], overwrite=overwrite, inputs=[scenario]
+    ):
+        return _run_demo(out, minutes, scenario, shards, ["--overwrite"] if overwrite else [])
+
+
+def _run_demo(
+    out: Path, minutes: float, scenario: Path, shards: int, overwrite: list[str]
+) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
+    outputs.write_manifest(out, "demo")
     files: dict[str, Any] = {"scene": render_scene(scene_settings(str(scenario)), out / "scene")}
     sweep, itcm_map = out / "sweep", out / "map.itcm.npz"
-    _run("record", "--minutes", f"{minutes:g}", "--shards", str(shards), "--out", str(sweep))
+    _run(
+        "record",
+        "--minutes",
+        f"{minutes:g}",
+        "--shards",
+        str(shards),
+        "--out",
+        str(sweep),
+        *overwrite,
+    )
     _run(
         "build",
+        *overwrite,
         str(sweep),
         "--out",
         str(itcm_map),
@@ -52,6 +79,7 @@ def run_demo(out: Path, minutes: float, scenario: Path, shards: int) -> dict[str
     )
     _run(
         "plan",
+        *overwrite,
         str(scenario),
         "--map",
         str(itcm_map),
@@ -99,7 +127,7 @@ def run_demo(out: Path, minutes: float, scenario: Path, shards: int) -> dict[str
 
 
 def _demo(args: argparse.Namespace) -> int:
-    run_demo(Path(args.out), args.minutes, Path(args.scenario), args.shards)
+    run_demo(Path(args.out), args.minutes, Path(args.scenario), args.shards, args.overwrite)
     return 0
 
 
@@ -124,4 +152,9 @@ def add_demo_command(sub: argparse._SubParsersAction) -> None:
         help="parallel recording shards (default: all cores)",
     )
     p.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an earlier demo's output folder (never other files)",
+    )
     p.set_defaults(func=_demo)

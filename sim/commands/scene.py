@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from itcm import outputs
 from itcm.atomic import atomic_path
 from itcm.errors import InvalidSetting
 from itcm.settings import from_dict, load_toml
@@ -28,22 +29,32 @@ def scene_settings(scenario: str | None) -> SceneSettings:
 
 
 def render_scene(settings: SceneSettings, out: Path) -> dict[str, str]:
-    """Write `head_camera.png`, `overview.png` and the compiled `scene.xml` to `out`."""
+    """Write the folder `out`: `head_camera.png`, `overview.png`, the compiled `scene.xml`.
+
+    The folder is written whole and atomically, marked as `itcm scene`'s output
+    (`itcm.outputs.MANIFEST`); an existing `out` must have been claimed.
+    """
+    out = Path(out)
+    names = {"head_camera": "head_camera.png", "overview": "overview.png", "mjcf": "scene.xml"}
     physics = Physics(settings)
     try:
-        files = {"head_camera": out / "head_camera.png", "overview": out / "overview.png"}
-        write_png(files["head_camera"], physics.render())
-        write_png(files["overview"], physics.render(overview_camera(physics), 960, 720))
-        files["mjcf"] = out / "scene.xml"
-        with atomic_path(files["mjcf"], ".xml") as tmp:
-            tmp.write_text(physics.spec.to_xml())
+        with atomic_path(out) as tmp:
+            tmp.mkdir()
+            write_png(tmp / names["head_camera"], physics.render())
+            write_png(tmp / names["overview"], physics.render(overview_camera(physics), 960, 720))
+            (tmp / names["mjcf"]).write_text(physics.spec.to_xml())
+            outputs.write_manifest(tmp, "scene")
     finally:
         physics.close()
-    return {k: str(v) for k, v in files.items()}
+    return {k: str(out / v) for k, v in names.items()}
 
 
 def _scene(args: argparse.Namespace) -> int:
-    files = render_scene(scene_settings(args.scenario), Path(args.out))
+    inputs = [args.scenario] if args.scenario else []
+    with outputs.claimed(
+        [(args.out, outputs.output_folder("scene"))], overwrite=args.overwrite, inputs=inputs
+    ):
+        files = render_scene(scene_settings(args.scenario), Path(args.out))
     print(json.dumps(files, indent=2))
     return 0
 
@@ -57,4 +68,9 @@ def add_scene_command(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("scenario", nargs="?", help="scenario TOML file (default: built-in)")
     p.add_argument("--out", default="out/scene", help="output folder (default: out/scene)")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an earlier output folder of `itcm scene` (never other files)",
+    )
     p.set_defaults(func=_scene)
