@@ -1,4 +1,5 @@
-"""BagWriter: round trips through rosbags, determinism, master topics, atomic close."""
+"""BagWriter: round trips through rosbags, determinism, master topics, the partial folder,
+chunk commits, atomic close under the output rule."""
 
 from __future__ import annotations
 
@@ -18,6 +19,9 @@ from itcm.bags import (
     BagWriter,
 )
 from itcm.errors import InvalidSetting, ItcmError
+from itcm.interrupts import Terminated
+from itcm.outputs import RECORDING, OutputExists, claimed
+from itcm.partial import readable_bags
 from itcm.recording import load_recording
 from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT
 
@@ -154,7 +158,7 @@ def test_master_batch_equals_single_samples(tmp_path: Path) -> None:
         assert one == many
 
 
-@pytest.mark.parametrize("error", [RuntimeError, KeyboardInterrupt])
+@pytest.mark.parametrize("error", [RuntimeError, KeyboardInterrupt, Terminated])
 def test_interrupted_recording_is_kept(tmp_path: Path, error: type[BaseException]) -> None:
     path = tmp_path / "run"
     stamps, q, _ = _stream(seed=5)
@@ -162,27 +166,65 @@ def test_interrupted_recording_is_kept(tmp_path: Path, error: type[BaseException
         for k in range(123):
             bag.write_joint_state(int(stamps[k]), q[k])
         bag.write_master(int(stamps[0]), np.eye(4), True, False)
-        assert not path.exists()  # only the hidden temporary folder, until closed
+        assert not path.exists()  # only the partial folder, until closed
+        assert (tmp_path / "run.partial" / "run").is_dir()
         raise error("operator stopped the recording")
     assert bag.closed
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
-    rec = load_recording([path])
+    # An interrupt moves the closed bag onto its path; another error leaves it
+    # closed in the partial folder.
+    kept = path if issubclass(error, KeyboardInterrupt) else tmp_path / "run.partial" / "run"
+    assert [p.relative_to(tmp_path) for p in tmp_path.glob("run*")] == [
+        kept.relative_to(tmp_path).parts[0]
+    ] or sorted(p.name for p in tmp_path.iterdir()) == [kept.relative_to(tmp_path).parts[0]]
+    rec = load_recording([kept])
     assert len(rec) == 123
     np.testing.assert_array_equal(rec.positions, q[:123])
     np.testing.assert_array_equal(rec.stamps, stamps[:123])
-    assert len(_messages(path, MASTER_BUTTONS_TOPIC)) == 1
+    assert len(_messages(kept, MASTER_BUTTONS_TOPIC)) == 1
 
 
-def test_existing_bag_is_replaced_on_close(tmp_path: Path) -> None:
+def test_an_existing_path_is_refused_unless_claimed(tmp_path: Path) -> None:
     path = tmp_path / "run"
     _write(path, seed=1)
-    with BagWriter(path, NAMES) as bag:
+    before = {p: p.read_bytes() for p in path.iterdir()}
+    with pytest.raises(OutputExists, match="run: exists"):
+        BagWriter(path, NAMES)
+    assert {p: p.read_bytes() for p in path.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_a_claimed_bag_is_replaced_on_close(tmp_path: Path) -> None:
+    path = tmp_path / "run"
+    _write(path, seed=1)
+    with claimed([(path, RECORDING)], overwrite=True), BagWriter(path, NAMES) as bag:
         bag.write_joint_state(T0_NS, np.full(len(NAMES), 0.5))
         assert len(load_recording([path])) == 500  # the old bag stays until closed
     rec = load_recording([path])
     assert len(rec) == 1
     np.testing.assert_array_equal(rec.positions, np.full((1, len(NAMES)), 0.5))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_a_second_writer_to_one_path_is_refused(tmp_path: Path) -> None:
+    with BagWriter(tmp_path / "run", NAMES) as bag:
+        bag.write_joint_state(T0_NS, np.ones(len(NAMES)))
+        with pytest.raises(OutputExists, match=r"run.partial: a partial recording"):
+            BagWriter(tmp_path / "run", NAMES)
+    assert len(load_recording([tmp_path / "run"])) == 1
+
+
+def test_samples_are_committed_every_chunk(tmp_path: Path) -> None:
+    """While the bag is open, the partial folder holds every chunk committed so far."""
+    stamps, q, _ = _stream(seed=3)
+    with BagWriter(tmp_path / "run", NAMES, chunk_s=1.0) as bag:
+        for k in range(170):  # 3.4 s at 50 Hz: chunks [0, 1), [1, 2), [2, 3) s committed
+            bag.write_joint_state(int(stamps[k]), q[k])
+        bags = readable_bags(tmp_path / "run.partial", tmp_path / "scratch")
+        committed = load_recording([copy for copy, _ in bags])
+    assert [original for _, original in bags] == [tmp_path / "run.partial" / "run"]
+    assert len(committed) == 150
+    np.testing.assert_array_equal(committed.positions, q[:150])
+    assert len(load_recording([tmp_path / "run"])) == 170
 
 
 def test_close_is_idempotent_and_final(tmp_path: Path) -> None:

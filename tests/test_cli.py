@@ -43,10 +43,11 @@ def test_record_then_build_from_the_command_line(tmp_path, capsys):
 
 
 def test_scene_renders_pictures_and_mjcf(tmp_path):
-    assert main(["scene", "--out", str(tmp_path)]) == 0
-    head = iio.imread(tmp_path / "head_camera.png")
+    out = tmp_path / "scene"
+    assert main(["scene", "--out", str(out)]) == 0
+    head = iio.imread(out / "head_camera.png")
     assert head.shape == (480, 640, 3) and head.std() > 10
-    assert "<mujoco" in (tmp_path / "scene.xml").read_text()
+    assert "<mujoco" in (out / "scene.xml").read_text()
 
 
 def test_bad_input_exits_2_with_a_message(tmp_path, capsys):

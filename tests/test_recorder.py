@@ -124,9 +124,10 @@ def test_shards_read_as_one_recording(tmp_path):
     np.testing.assert_array_equal(np.diff(rec.stamps), 20_000_000)
     whole = load_recording([tmp_path / "run"])  # the folder of shards reads the same
     np.testing.assert_array_equal(whole.positions, rec.positions)
-    (tmp_path / "run" / "shard_007").mkdir()  # left by an earlier, longer recording
-    record(SCENE, settings, tmp_path / "run", show_progress=False)
-    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["shard_000", "shard_001"]
+    (tmp_path / "run" / "shard_007").mkdir()  # as if left by an earlier, longer recording
+    record(SCENE, settings, tmp_path / "run", show_progress=False, overwrite=True)
+    names = ["itcm-output.json", "shard_000", "shard_001"]  # replaced whole
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == names
 
 
 def test_master_stream_is_logged_at_its_rate(tmp_path):
