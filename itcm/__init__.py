@@ -23,7 +23,8 @@ from itcm.mapfile import export_text, import_text, load_map, save_map
 from itcm.merge import BasePose, TaskMap, merge_task
 from itcm.recording import Recording, load_recording, save_npz
 from itcm.robot import RobotSettings, TiagoKinematics
-from itcm.task import KeepOut, Task, TaskSettings, load_task_settings, make_task
+from itcm.scenario import load_task_settings
+from itcm.task import KeepOut, Task, TaskSettings, make_task
 
 __all__ = [
     "BagWriter",

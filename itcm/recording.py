@@ -17,18 +17,21 @@ hold non-finite values or no samples raise `InvalidRecording` naming the file.
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
+import sqlite3
 import struct
 import zipfile
 from collections.abc import Sequence
-from dataclasses import dataclass
-from pathlib import Path
+from pathlib import Path, PurePath
+from typing import NamedTuple
 
 import numpy as np
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag1 import ReaderError as Ros1ReaderError
 from rosbags.rosbag2 import ReaderError as Ros2ReaderError
-from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, TypesysError, get_typestore
+from ruamel.yaml import YAML, YAMLError
 
 from itcm.arrays import readonly_copy
 from itcm.atomic import atomic_path
@@ -50,9 +53,9 @@ _BAG_ERRORS = (
     AnyReaderError,
     Ros1ReaderError,
     Ros2ReaderError,
-    SerdeError,
     TypesysError,
     _SqliteError,
+    sqlite3.Error,
     struct.error,
     OSError,
     ValueError,
@@ -76,7 +79,45 @@ def _check_finite(
         )
 
 
-@dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True)
+class JointNames:
+    """The name a recording gives each joint of the model (a scenario's `[robot.joints]`).
+
+    A robot whose driver names its joints otherwise still builds: a TIAGo++ records
+    its left arm as `arm_left_1_joint` … `arm_left_7_joint`, so its scenario maps
+    `arm_1_joint = "arm_left_1_joint"` and so on. The defaults are the TIAGo's names.
+    """
+
+    arm_1_joint: str = "arm_1_joint"
+    arm_2_joint: str = "arm_2_joint"
+    arm_3_joint: str = "arm_3_joint"
+    arm_4_joint: str = "arm_4_joint"
+    arm_5_joint: str = "arm_5_joint"
+    arm_6_joint: str = "arm_6_joint"
+    arm_7_joint: str = "arm_7_joint"
+    torso_lift_joint: str = "torso_lift_joint"
+
+    def __post_init__(self) -> None:
+        recorded = list(self.recorded().values())
+        if not all(recorded):
+            raise InvalidSetting(f"joint names must not be empty: {self}")
+        twice = sorted({n for n in recorded if recorded.count(n) > 1})
+        if twice:
+            raise InvalidSetting(f"joint names {twice} are given for more than one joint")
+
+    def recorded(self) -> dict[str, str]:
+        """Model joint name → the recording's name, for the arm and the lift."""
+        return {name: getattr(self, name) for name in (*ARM_JOINTS, LIFT_JOINT)}
+
+    def rename(self, names: Sequence[str]) -> tuple[str | None, ...]:
+        """A recording's joint names in the model's names; None for a column that
+        carries a model name the map gives to another column (it is not used)."""
+        to_model = {rec: model for model, rec in self.recorded().items() if rec != model}
+        taken = set(to_model.values())
+        return tuple(to_model.get(n, None if n in taken else n) for n in names)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
 class Recording:
     """Joint positions over time, from one or several files read one after another.
 
@@ -87,18 +128,21 @@ class Recording:
         stamps: (N,) int64 sample times [ns since the epoch], read-only; in file
             order, so they may jump back where one file ends and the next begins.
         sources: the files read, in order.
+        counts: the number of samples of each source, in order (empty: not known).
     """
 
     names: tuple[str, ...]
     positions: np.ndarray
     stamps: np.ndarray
     sources: tuple[str, ...] = ()
+    counts: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         names = tuple(self.names)
         sources = tuple(str(s) for s in self.sources)
         object.__setattr__(self, "names", names)
         object.__setattr__(self, "sources", sources)
+        object.__setattr__(self, "counts", tuple(int(c) for c in self.counts))
         where = self._where()
         if not names or not all(isinstance(n, str) and n for n in names):
             raise InvalidRecording(f"{where}: joint names must be non-empty strings: {names!r}")
@@ -117,6 +161,11 @@ class Recording:
             )
         if positions.shape[0] == 0:
             raise InvalidRecording(f"{where}: the recording is empty (no samples)")
+        if self.counts and (len(self.counts) != len(sources) or sum(self.counts) != len(stamps)):
+            raise InvalidRecording(
+                f"{where}: counts {self.counts} do not give the {len(stamps)} samples "
+                f"to the {len(sources)} sources"
+            )
         stamps = readonly_copy(stamps, np.int64)
         _check_finite(positions, names, stamps, where)
         object.__setattr__(self, "positions", readonly_copy(positions))
@@ -124,6 +173,17 @@ class Recording:
 
     def _where(self) -> str:
         return ", ".join(self.sources) or "recording"
+
+    def parts(self) -> list[tuple[str, slice]]:
+        """(source, rows) of each file read, in order; one part for the whole recording
+        when the counts are not known."""
+        if not self.counts:
+            return [(self._where(), slice(0, len(self)))]
+        ends = np.cumsum(self.counts).tolist()
+        return [
+            (src, slice(end - n, end))
+            for src, n, end in zip(self.sources, self.counts, ends, strict=True)
+        ]
 
     def __len__(self) -> int:
         return int(self.positions.shape[0])
@@ -157,7 +217,7 @@ class Recording:
         return self.positions[:, self._required((LIFT_JOINT,), "lift joint")[0]]
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class _Messages:
     """One file's joint states before the columns are chosen.
 
@@ -167,7 +227,7 @@ class _Messages:
 
     source: str
     stamps: np.ndarray
-    layouts: list[tuple[str, ...]]
+    layouts: list[tuple[str | None, ...]]
     keys: np.ndarray
     flat: np.ndarray
     offsets: np.ndarray
@@ -175,85 +235,248 @@ class _Messages:
     @property
     def joints(self) -> tuple[str, ...]:
         """The joints of the file: those of its first message."""
-        return self.layouts[int(self.keys[0])]
+        return tuple(n for n in self.layouts[int(self.keys[0])] if n is not None)
 
     def columns(self, joints: Sequence[str]) -> np.ndarray:
         """(n, len(joints)) positions of `joints`, gathered by name from every message."""
         out = np.empty((self.keys.shape[0], len(joints)))
         for key, layout in enumerate(self.layouts):
             rows = np.flatnonzero(self.keys == key)
-            index = {name: i for i, name in enumerate(layout)}
+            index = {name: i for i, name in enumerate(layout) if name is not None}
             missing = [j for j in joints if j not in index]
             if missing:
                 raise InvalidRecording(
                     f"{self.source}: the message at {_when(self.stamps, rows[0])} "
-                    f"lacks the joints {missing}; it has {list(layout)}"
+                    f"lacks the joints {missing}; it has {[n for n in layout if n]}"
                 )
             cols = np.array([index[j] for j in joints], dtype=np.int64)
             out[rows] = self.flat[self.offsets[rows, None] + cols]
         return out
 
 
-def _read_bag(path: Path, topic: str, ros1: bool) -> _Messages:
-    """All `topic` messages of a ROS 1 bag file or a ROS 2 bag folder, deserialised."""
-    kind = "ROS 1" if ros1 else "ROS 2"
-    typestore = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+class _Layout(NamedTuple):
+    """Where a serialised JointState keeps its fields (byte offsets into the message)."""
+
+    names: tuple[str, ...]
+    fixed: np.ndarray  # indices of the bytes every message of this layout shares
+    positions: int  # offset of the first position
+    count: int  # number of positions
+    order: str  # numpy byte order of the message: "<" or ">"
+
+
+def _layout(raw: bytes, ros1: bool) -> _Layout:
+    """Parse one `sensor_msgs/JointState` as serialised in a bag, up to its positions.
+
+    ROS 2 (CDR): a 4-byte encapsulation header (byte 1: 1 little-, 0 big-endian), then
+    the fields aligned to their size from the end of that header, strings with a
+    trailing NUL counted in their length. ROS 1: little-endian, no alignment, no NUL,
+    a `seq` before the stamp. In both the stamp's sec and nanosec lie at bytes 4 and 8.
+    """
+    if ros1:
+        order, start = "<", 4
+    elif raw[:1] == b"\x00" and raw[1:2] in (b"\x00", b"\x01"):
+        order, start = ("<" if raw[1] == 1 else ">"), 4
+    else:
+        raise InvalidRecording(f"not a CDR message (encapsulation {bytes(raw[:4])!r})")
+    u32 = struct.Struct(order + "I")
+
+    def aligned(pos: int, size: int) -> int:
+        return pos if ros1 else pos + (-(pos - start)) % size
+
+    def count(pos: int) -> tuple[int, int]:
+        pos = aligned(pos, 4)
+        return u32.unpack_from(raw, pos)[0], pos + 4
+
+    n, pos = count(12)
+    pos += n  # frame_id
+    n_names, pos = count(pos)
+    names = []
+    for _ in range(n_names):
+        n, pos = count(pos)
+        text = raw[pos : pos + (n if ros1 else n - 1)]
+        names.append(bytes(text).decode())
+        pos += n
+    n_positions, pos = count(pos)
+    first = aligned(pos, 8)
+    if first + 8 * n_positions > len(raw):
+        raise InvalidRecording(f"a message of {len(raw)} bytes ends inside its positions")
+    shared = np.r_[12:pos] if ros1 else np.r_[0:4, 12:pos]  # all but seq and stamp
+    return _Layout(tuple(names), shared, first, n_positions, order)
+
+
+def _decode(
+    raws: list[bytes], ros1: bool
+) -> tuple[list[tuple[str, ...]], np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Stamps, layouts and positions of serialised JointStates, decoded in bulk.
+
+    rosbags deserialises one message at a time in Python (about 40 µs each, most of the
+    time of a build of a long recording); here the messages of one byte length are one
+    (n, length) byte array, the first message's layout is parsed, and every message
+    whose layout bytes (frame id, names, counts) equal it is sliced with numpy. The
+    others go round again with their own first message as the layout.
+
+    Returns:
+        layouts, keys (N,) index of each message's layout, header stamps (N,) [ns],
+        flat positions and offsets (N,) of each message's first position in them.
+    """
+    n = len(raws)
+    lengths = np.fromiter(map(len, raws), dtype=np.int64, count=n)
+    keys = np.empty(n, dtype=np.int64)
+    stamps = np.empty(n, dtype=np.int64)
+    offsets = np.empty(n, dtype=np.int64)
     layout_ids: dict[tuple[str, ...], int] = {}
-    keys: list[int] = []
-    positions: list[np.ndarray] = []
-    secs: list[int] = []
-    nanosecs: list[int] = []
-    log_times: list[int] = []
+    blocks: list[np.ndarray] = []
+    used = 0
+    for length in np.unique(lengths):
+        rows = np.flatnonzero(lengths == length)
+        data = np.frombuffer(b"".join([raws[i] for i in rows]), np.uint8).reshape(-1, length)
+        todo = np.arange(len(rows))
+        while todo.size:
+            try:
+                layout = _layout(bytes(data[todo[0]]), ros1)
+            except (struct.error, UnicodeDecodeError, InvalidRecording) as err:
+                raise InvalidRecording(f"message {int(rows[todo[0]])} is damaged: {err}") from err
+            shared = data[np.ix_(todo, layout.fixed)]
+            same = (shared == shared[0]).all(axis=1)
+            group, todo = todo[same], todo[~same]
+            key = layout_ids.setdefault(layout.names, len(layout_ids))
+            if len(layout.names) != layout.count:
+                i = int(rows[group[0]])
+                raise InvalidRecording(
+                    f"message {i} has {len(layout.names)} joint names but {layout.count} positions"
+                )
+            head = data[group, 4:12].copy()
+            sec = head[:, :4].view(layout.order + ("u4" if ros1 else "i4"))[:, 0]
+            nanosec = head[:, 4:].view(layout.order + "u4")[:, 0]
+            end = layout.positions + 8 * layout.count
+            block = data[group, layout.positions : end].copy().view(layout.order + "f8")
+            out = rows[group]
+            keys[out] = key
+            stamps[out] = sec.astype(np.int64) * _NS_PER_S + nanosec.astype(np.int64)
+            offsets[out] = used + np.arange(len(group)) * layout.count
+            used += block.size
+            blocks.append(block.ravel())
+    flat = np.concatenate(blocks).astype(np.float64) if blocks else np.zeros(0)
+    return list(layout_ids), keys, stamps, flat, offsets
+
+
+def _sqlite_files(path: Path) -> list[Path] | None:
+    """The database files of a ROS 2 bag folder in uncompressed sqlite3 storage, else None."""
     try:
-        with AnyReader([path], default_typestore=typestore) as reader:
-            conns = [c for c in reader.connections if c.topic == topic]
-            if not conns:
-                have = [f"{name} ({info.msgtype})" for name, info in sorted(reader.topics.items())]
-                raise InvalidRecording(f"{path}: no topic {topic!r}; the bag has {have}")
-            wrong = sorted({c.msgtype for c in conns} - {JOINT_STATE_TYPE})
-            if wrong:
-                raise InvalidRecording(f"{path}: {topic} holds {wrong}, not {JOINT_STATE_TYPE}")
-            for conn, log_ns, raw in reader.messages(connections=conns):
-                msg = reader.deserialize(raw, conn.msgtype)
-                names = tuple(msg.name)
-                key = layout_ids.get(names)
-                if key is None:
-                    key = layout_ids[names] = len(layout_ids)
-                keys.append(key)
-                positions.append(msg.position)
-                secs.append(msg.header.stamp.sec)
-                nanosecs.append(msg.header.stamp.nanosec)
-                log_times.append(log_ns)
-    except InvalidRecording:
-        raise
+        info = YAML(typ="safe").load((path / "metadata.yaml").read_text())
+        info = info["rosbag2_bagfile_information"]
+        if info["storage_identifier"] != "sqlite3" or info.get("compression_mode") not in (
+            None,
+            "",
+            "NONE",
+            "none",
+        ):
+            return None
+        return [path / PurePath(name).name for name in info["relative_file_paths"]]
+    except (OSError, YAMLError, KeyError, TypeError, UnicodeDecodeError) as err:
+        raise InvalidRecording(
+            f"not a readable ROS 2 bag: metadata.yaml is not rosbag2 YAML: "
+            f"{type(err).__name__} {err}"
+        ) from err
+
+
+def _sqlite_messages(files: list[Path], topic: str) -> tuple[list[bytes], np.ndarray, list[str]]:
+    """Raw messages of `topic` and their log times [ns] from sqlite3 bag files.
+
+    Hand-written rather than rosbags' reader because that reader counts the messages
+    of every topic when it opens a database, a scan of the whole file and the 1 kHz
+    master stream in it (1.6 s of 2.3 s for a 7-minute shard); here the rows of
+    `topic` are selected directly, in time order (ties in insertion order).
+
+    Returns:
+        The messages, their log times (N,), and the bag's topics as "name (type)"
+        when `topic` is missing (the messages are then empty).
+    """
+    raws: list[bytes] = []
+    times: list[int] = []
+    topics: set[str] = set()
+    types: set[str] = set()
+    for db in files:
+        with contextlib.closing(sqlite3.connect(f"file:{db}?immutable=1", uri=True)) as con:
+            con.execute("PRAGMA mmap_size = 1073741824")  # read the pages mapped [bytes]
+            rows = con.execute("SELECT id, name, type FROM topics").fetchall()
+            topics |= {f"{name} ({kind})" for _, name, kind in rows}
+            ids = [i for i, name, _ in rows if name == topic]
+            types |= {kind for _, name, kind in rows if name == topic}
+            if not ids:
+                continue
+            marks = ",".join("?" * len(ids))
+            query = f"SELECT timestamp, data FROM messages WHERE topic_id IN ({marks}) ORDER BY id"
+            for stamp, data in con.execute(query, ids):
+                times.append(stamp)
+                raws.append(data)
+    wrong = sorted(types - {JOINT_STATE_TYPE})
+    if wrong:
+        raise InvalidRecording(f"{topic} holds {wrong}, not {JOINT_STATE_TYPE}")
+    log_times = np.array(times, dtype=np.int64)
+    order = np.argsort(log_times, kind="stable")
+    return [raws[i] for i in order], log_times[order], sorted(topics) if not types else []
+
+
+def _rosbags_messages(
+    path: Path, topic: str, ros1: bool
+) -> tuple[list[bytes], np.ndarray, list[str]]:
+    """`_sqlite_messages` for other bags (ROS 1, mcap, compressed), read with rosbags."""
+    typestore = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    with AnyReader([path], default_typestore=typestore) as reader:
+        conns = [c for c in reader.connections if c.topic == topic]
+        if not conns:
+            return (
+                [],
+                np.zeros(0, np.int64),
+                [f"{n} ({i.msgtype})" for n, i in sorted(reader.topics.items())],
+            )
+        wrong = sorted({c.msgtype for c in conns} - {JOINT_STATE_TYPE})
+        if wrong:
+            raise InvalidRecording(f"{topic} holds {wrong}, not {JOINT_STATE_TYPE}")
+        log_times, raws = [], []
+        for _, log_ns, raw in reader.messages(connections=conns):
+            log_times.append(log_ns)
+            raws.append(raw)
+    return raws, np.array(log_times, dtype=np.int64), []
+
+
+def _read_bag(path: Path, topic: str, ros1: bool) -> _Messages:
+    """All `topic` messages of a ROS 1 bag file or a ROS 2 bag folder, decoded in bulk.
+
+    Only the messages of `topic` are read from the storage (no other topic, such as
+    the 1 kHz master stream, is deserialised).
+    """
+    kind = "ROS 1" if ros1 else "ROS 2"
+    try:
+        files = None if ros1 else _sqlite_files(path)
+        if files is None:
+            raws, log_times, have = _rosbags_messages(path, topic, ros1)
+        else:
+            raws, log_times, have = _sqlite_messages(files, topic)
+        if have:
+            raise InvalidRecording(
+                f"{path}: no topic {topic!r}; the bag has {have} (choose one with --topic)"
+            )
+    except InvalidRecording as err:
+        if str(err).startswith(str(path)):
+            raise
+        raise InvalidRecording(f"{path}: {err}") from err
     except _BAG_ERRORS as err:
         damaged_index = ros1 and "index" in str(err)
         hint = " (an interrupted ROS 1 recording needs `rosbag reindex`)" if damaged_index else ""
         raise InvalidRecording(
             f"{path}: not a readable {kind} bag: {type(err).__name__}: {err}{hint}"
         ) from err
-    if not keys:
+    if not raws:
         raise InvalidRecording(f"{path}: the recording is empty (no messages on {topic})")
-    header = np.array(secs, dtype=np.int64) * _NS_PER_S + np.array(nanosecs, dtype=np.int64)
-    stamps = np.where(header != 0, header, np.array(log_times, dtype=np.int64))
-    key_array = np.array(keys, dtype=np.int64)
-    lengths = np.fromiter(map(len, positions), dtype=np.int64, count=len(positions))
-    layouts = list(layout_ids)
-    expected = np.array([len(layout) for layout in layouts], dtype=np.int64)[key_array]
-    bad = np.flatnonzero(lengths != expected)
-    if bad.size:
-        i = int(bad[0])
-        raise InvalidRecording(
-            f"{path}: the message at {_when(stamps, i)} has {expected[i]} joint names "
-            f"but {lengths[i]} positions"
-        )
+    try:
+        layouts, keys, header, flat, offsets = _decode(raws, ros1)
+    except InvalidRecording as err:
+        raise InvalidRecording(f"{path}: {topic}: {err}") from err
+    stamps = np.where(header != 0, header, log_times)
     return _Messages(
-        source=str(path),
-        stamps=stamps,
-        layouts=layouts,
-        keys=key_array,
-        flat=np.concatenate(positions).astype(np.float64, copy=False),
-        offsets=np.cumsum(lengths) - lengths,
+        source=str(path), stamps=stamps, layouts=layouts, keys=keys, flat=flat, offsets=offsets
     )
 
 
@@ -338,7 +561,31 @@ def _read(path: Path, topic: str) -> _Messages:
     )
 
 
-def load_recording(paths: Sequence[str | Path], topic: str = "/joint_states") -> Recording:
+def _missing(part: _Messages, joints: JointNames) -> str | None:
+    """What a file lacks of the arm and the lift, in one sentence (None: nothing)."""
+    recorded = joints.recorded()
+    missing = [m for m in recorded if m not in part.joints]
+    if not missing:
+        return None
+    named = [m if recorded[m] == m else f"{m} (recorded as {recorded[m]!r})" for m in missing]
+    kinds = " and ".join(
+        k for k, js in (("arm", ARM_JOINTS), ("lift", (LIFT_JOINT,))) if set(js) & set(missing)
+    )
+    hint = (
+        "; a robot that names them otherwise needs a [robot.joints] table in the "
+        'scenario (e.g. arm_1_joint = "arm_left_1_joint") and --scenario'
+        if named == missing
+        else ""
+    )
+    have = [n for n in part.layouts[int(part.keys[0])] if n is not None]
+    return f"{part.source}: the recording lacks the {kinds} joints {named}; it has {have}{hint}"
+
+
+def load_recording(
+    paths: Sequence[str | Path],
+    topic: str = "/joint_states",
+    joints: JointNames | None = None,
+) -> Recording:
     """Read one or several recordings into one, concatenated in the order given.
 
     Args:
@@ -346,6 +593,8 @@ def load_recording(paths: Sequence[str | Path], topic: str = "/joint_states") ->
             docstring), or folders of them (shards, see `expand_paths`); a single path
             is accepted too.
         topic: the `sensor_msgs/JointState` topic of the bags (`.npz` files have none).
+        joints: the recording's names of the arm and lift joints (default: the TIAGo's);
+            the columns are returned under the model's names.
 
     Returns:
         The samples of every file, one row per message. Columns: the joints of every
@@ -354,34 +603,35 @@ def load_recording(paths: Sequence[str | Path], topic: str = "/joint_states") ->
 
     Raises:
         InvalidRecording: a path is missing or unreadable, a bag lacks `topic`, a file
-            lacks an arm joint or has no samples, a message lacks a joint that the
+            lacks arm or lift joints (all of them named in one error) or has no
+            samples, a message lacks a joint that the
             other files have, or a position is not finite.
     """
     if isinstance(paths, str | Path):
         paths = [paths]
     if not paths:
         raise InvalidRecording("no recording given")
+    joints = JointNames() if joints is None else joints
     parts = []
     for p in expand_paths(paths):
         part = _read(p, topic)
-        missing = [j for j in ARM_JOINTS if j not in part.joints]
-        if missing:
-            raise InvalidRecording(
-                f"{part.source}: the recording lacks the arm joints {missing}; "
-                f"it has {list(part.joints)}"
-            )
+        part = dataclasses.replace(part, layouts=[joints.rename(lay) for lay in part.layouts])
+        problem = _missing(part, joints)
+        if problem:
+            raise InvalidRecording(problem)
         parts.append(part)
-    joints = tuple(j for j in parts[0].joints if all(j in p.joints for p in parts[1:]))
+    names = tuple(j for j in parts[0].joints if all(j in p.joints for p in parts[1:]))
     blocks = []
     for part in parts:
-        block = part.columns(joints)
-        _check_finite(block, joints, part.stamps, part.source)
+        block = part.columns(names)
+        _check_finite(block, names, part.stamps, part.source)
         blocks.append(block)
     return Recording(
-        names=joints,
+        names=names,
         positions=np.concatenate(blocks),
         stamps=np.concatenate([p.stamps for p in parts]),
         sources=tuple(p.source for p in parts),
+        counts=tuple(len(p.stamps) for p in parts),
     )
 
 

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -43,7 +42,6 @@ import numpy as np
 from itcm.arrays import readonly_copy
 from itcm.errors import InvalidSetting, NoFeasibleBase
 from itcm.grid import Grid
-from itcm.settings import from_dict, load_toml
 
 _TOL = 1e-9
 
@@ -241,14 +239,6 @@ class TaskSettings:
             raise InvalidSetting("task.grasp_yaws_deg must name at least one orientation")
         if self.pre_grasp_steps < 0:
             raise InvalidSetting(f"task.pre_grasp_steps must be ≥ 0, got {self.pre_grasp_steps}")
-
-
-def load_task_settings(path: str | Path) -> TaskSettings:
-    """The `[task]` table of the scenario TOML at `path`; other tables are ignored."""
-    data = load_toml(path)
-    if "task" not in data:
-        raise InvalidSetting(f"{path}: no [task] table (tables found: {sorted(data)})")
-    return from_dict(TaskSettings, data["task"], f"{path} [task]")
 
 
 @dataclass(frozen=True, eq=False)

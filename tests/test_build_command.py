@@ -7,10 +7,11 @@ import pytest
 
 from itcm.builder import BuildSettings, build_map
 from itcm.cli import main
-from itcm.commands.build import build_and_write, load_scenario
+from itcm.commands.build import build_and_write
 from itcm.errors import InvalidRecording, InvalidSetting
 from itcm.mapfile import load_map
 from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME, RobotSettings
+from itcm.scenario import load_build, load_robot
 
 
 def _samples(kin, rng, n, height=0.41):
@@ -99,6 +100,6 @@ def test_scenario_errors_are_clear(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[build]\nreference_hieght = 0.6\n")
     with pytest.raises(InvalidSetting, match=r"bad\.toml \[build\]: unknown setting"):
-        load_scenario(bad)
-    assert load_scenario(None) == (BuildSettings(), RobotSettings())
+        load_build(bad)
+    assert load_build(None) == BuildSettings() and load_robot(None) == RobotSettings()
     assert main(["export", str(tmp_path / "none.npz")]) == 2

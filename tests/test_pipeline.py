@@ -16,7 +16,7 @@ import pytest
 from itcm.builder import build_map
 from itcm.merge import plan
 from itcm.recording import load_recording
-from itcm.task import load_task_settings
+from itcm.scenario import load_task_settings
 from sim.reach import reach_position
 from tests.paths import SCENARIOS
 

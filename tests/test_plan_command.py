@@ -15,7 +15,7 @@ from itcm.map import ItcmMap
 from itcm.mapfile import save_map
 from itcm.merge import merge_task, plan
 from itcm.robot import TiagoKinematics
-from itcm.task import load_task_settings
+from itcm.scenario import load_task_settings
 from tests.maps import level_map, ring_cells
 from tests.paths import SCENARIOS
 

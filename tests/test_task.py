@@ -10,13 +10,13 @@ import pytest
 
 from itcm.errors import InvalidSetting, NoFeasibleBase
 from itcm.grid import Grid
+from itcm.scenario import load_task_settings
 from itcm.task import (
     CurvedSettings,
     KeepOut,
     LinearSettings,
     TaskSettings,
     approach_hits_door,
-    load_task_settings,
     make_task,
     pose_xy_yaw,
     task_from_targets,
@@ -175,24 +175,6 @@ def test_task_arrays_are_read_only():
     p = make_task(TaskSettings(), GRID).positions[0]
     with pytest.raises(ValueError, match="read-only"):
         p.T_task_tcp[0, 0, 3] = 1.0
-
-
-def test_loader_reads_only_the_task_table(tmp_path):
-    f = tmp_path / "s.toml"
-    f.write_text(
-        "[scene]\nwhatever = 1\n[record]\nminutes = 3\n"
-        '[task]\nkind = "linear"\nheight = 0.45\ngrasp_yaws_deg = [0]\n'
-        "[task.linear]\ndistance = 0.2\nsamples = 3\n[task.world]\nx = 1.0\nyaw_deg = 90\n"
-    )
-    s = load_task_settings(f)
-    assert s.kind == "linear" and s.height == 0.45 and s.linear.distance == 0.2
-    np.testing.assert_allclose(s.world.matrix(), pose_xy_yaw(1.0, 0.0, math.pi / 2))
-    f.write_text("[task]\nhieght = 0.4\n")
-    with pytest.raises(InvalidSetting, match="hieght"):
-        load_task_settings(f)
-    f.write_text("[scene]\nx = 1\n")
-    with pytest.raises(InvalidSetting, match=r"no \[task\] table"):
-        load_task_settings(f)
 
 
 def test_scenarios_make_their_tasks():

@@ -1,10 +1,12 @@
 """`itcm build`: recordings → ITCM file; `itcm export`: a map file → text and PNG.
 
-    itcm build BAGS... --out MAP [--scenario FILE] [--png PATH] [--text PATH]
+    itcm build BAGS... --out MAP [--scenario FILE] [--topic NAME] [--png PATH] [--text PATH]
     itcm export MAP [--text PATH] [--png PATH]
 
 A scenario file's `[build]` table sets `BuildSettings`, its `[robot]` table
-`RobotSettings`. Every output is written atomically, and only after the whole map
+`RobotSettings` and its `[robot.joints]` table the recording's joint names
+(`JointNames`, for a robot that names its joints otherwise). Every output is
+written atomically, and only after the whole map
 is built, so a bad recording leaves no file behind.
 """
 
@@ -18,36 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-from itcm.builder import BuildSettings, build_map
-from itcm.errors import InvalidSetting
+from itcm.builder import BuildSettings, build_map, validate_samples
+from itcm.errors import InvalidRecording, InvalidSetting
 from itcm.map import ItcmMap
 from itcm.mapfile import export_text, load_map, save_map
 from itcm.plot import plot_map
-from itcm.recording import expand_paths, load_recording
-from itcm.robot import RobotSettings, TiagoKinematics
-from itcm.settings import from_dict, load_toml
-
-
-def _table(data: dict, name: str, path: str | Path) -> dict:
-    table = data.get(name, {})
-    if not isinstance(table, dict):
-        raise InvalidSetting(f"{path}: [{name}] must be a table")
-    return table
-
-
-def load_robot(path: str | Path | None) -> RobotSettings:
-    """Robot settings from a scenario file's `[robot]` table (defaults without one)."""
-    if path is None:
-        return RobotSettings()
-    return from_dict(RobotSettings, _table(load_toml(path), "robot", path), f"{path} [robot]")
-
-
-def load_scenario(path: str | Path | None) -> tuple[BuildSettings, RobotSettings]:
-    """Build and robot settings from a scenario file's `[build]` and `[robot]` tables."""
-    if path is None:
-        return BuildSettings(), RobotSettings()
-    build = _table(load_toml(path), "build", path)
-    return from_dict(BuildSettings, build, f"{path} [build]"), load_robot(path)
+from itcm.recording import Recording, expand_paths, load_recording
+from itcm.robot import TiagoKinematics
+from itcm.scenario import load_build, load_joint_names, load_robot
 
 
 def summary(itcm_map: ItcmMap, seconds: float | None = None) -> str:
@@ -99,11 +79,31 @@ def build_and_write(
     return itcm_map, seconds
 
 
+def check_samples(
+    recording: Recording, kinematics: TiagoKinematics, settings: BuildSettings
+) -> None:
+    """`validate_samples` file by file, so that a bad sample names its file.
+
+    Raises:
+        InvalidRecording: "FILE: JOINT = value at sample i is outside its limits …",
+            i counted within FILE.
+    """
+    arm, lift = recording.arm(), recording.lift()
+    for source, rows in recording.parts():
+        try:
+            validate_samples(arm[rows], lift[rows], kinematics, settings)
+        except InvalidRecording as err:
+            raise InvalidRecording(f"{source}: {err}") from err
+
+
 def run_build(args: argparse.Namespace) -> int:
-    settings, robot = load_scenario(args.scenario)
+    settings, robot = load_build(args.scenario), load_robot(args.scenario)
+    joints = load_joint_names(args.scenario)
     paths = expand_paths(args.bags)
-    _stage(f"reading {len(paths)} recording(s)")
-    recording = load_recording(paths)
+    _stage(f"reading {len(paths)} recording(s), topic {args.topic}")
+    recording = load_recording(paths, args.topic, joints)
+    kinematics = TiagoKinematics(robot)
+    check_samples(recording, kinematics, settings)
     _stage(
         f"building the map from {len(recording)} samples "
         f"({recording.duration_s / 60:.1f} min of recording)"
@@ -111,7 +111,7 @@ def run_build(args: argparse.Namespace) -> int:
     itcm_map, seconds = build_and_write(
         recording.arm(),
         recording.lift(),
-        TiagoKinematics(robot),
+        kinematics,
         settings,
         args.out,
         recording.sources,
@@ -142,7 +142,15 @@ def add_build_command(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("bags", nargs="+", metavar="BAGS", help="recordings to read")
     p.add_argument("--out", required=True, metavar="MAP", help="map file to write (.npz)")
-    p.add_argument("--scenario", metavar="FILE", help="scenario TOML ([build], [robot])")
+    p.add_argument(
+        "--scenario", metavar="FILE", help="scenario TOML ([build], [robot], [robot.joints])"
+    )
+    p.add_argument(
+        "--topic",
+        default="/joint_states",
+        metavar="NAME",
+        help="sensor_msgs/JointState topic of the bags (default: %(default)s)",
+    )
     p.add_argument("--png", metavar="PATH", help="also write a top-down picture")
     p.add_argument("--text", metavar="PATH", help="also write the thesis' text format")
     p.set_defaults(func=run_build)

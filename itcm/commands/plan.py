@@ -21,13 +21,13 @@ from typing import Any
 import numpy as np
 
 from itcm.atomic import atomic_path
-from itcm.commands.build import load_robot
 from itcm.map import ItcmMap
 from itcm.mapfile import load_map
 from itcm.merge import LIFT_LIMITS, BasePose, TaskMap, plan
 from itcm.plot import plot_task_map
 from itcm.robot import TiagoKinematics
-from itcm.task import Task, TaskSettings, load_task_settings
+from itcm.scenario import load_robot, load_task_settings
+from itcm.task import Task, TaskSettings
 
 
 def _pose_line(name: str, pose: BasePose) -> str:

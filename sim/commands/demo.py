@@ -20,7 +20,7 @@ from itcm.cli import main as itcm
 from itcm.errors import ItcmError
 from itcm.mapfile import load_map
 from itcm.merge import plan
-from itcm.task import load_task_settings
+from itcm.scenario import load_task_settings
 from sim.commands.scene import render_scene, scene_settings
 from sim.film import film_pick
 from sim.reach import reach_position
