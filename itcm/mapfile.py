@@ -34,11 +34,14 @@ from itcm.atomic import atomic_path
 from itcm.errors import InvalidSetting, MapFormatError
 from itcm.grid import Grid
 from itcm.map import ItcmMap, MapMeta
+from itcm.settings import from_dict
 
 FORMAT_NAME = "itcm-map"
 FORMAT_VERSION = 1
 _ARRAYS = ("cells", "score", "manip", "visib", "T_tcp_base")
 _TEXT_COLUMNS = 13
+_SCORE_TOL = 1e-12  # score = (manip + visib) / 2 in float64
+_ROTATION_TOL = 1e-6  # |RᵀR − I| of a stored pose
 
 
 def _meta_to_json(meta: MapMeta) -> dict[str, Any]:
@@ -50,15 +53,96 @@ def _meta_to_json(meta: MapMeta) -> dict[str, Any]:
 
 def _meta_from_json(d: dict[str, Any], path: Path) -> MapMeta:
     names = {f.name for f in dataclasses.fields(MapMeta)}
+    if not isinstance(d, dict):
+        raise MapFormatError(f"{path}: metadata 'meta' is not a JSON object")
     unknown = sorted(set(d) - names)
     if unknown:
         raise MapFormatError(f"{path}: unknown metadata {unknown} for format version 1")
-    d = dict(d)
-    if "sources" in d:
-        d["sources"] = tuple(str(s) for s in d["sources"])
-    if "centre_error" in d:
-        d["centre_error"] = tuple(float(e) for e in d["centre_error"])
-    return MapMeta(**d)
+    if not isinstance(d.get("settings", {}), dict):
+        raise MapFormatError(f"{path}: metadata settings is not a JSON object")
+    try:
+        return from_dict(MapMeta, d, f"{path}: metadata")
+    except InvalidSetting as err:
+        raise MapFormatError(str(err)) from err
+
+
+def _check_consistent(path: Path, grid: Grid, meta: MapMeta, arrays: dict[str, np.ndarray]) -> None:
+    """Refuse a map whose numbers disagree with each other (an edited or damaged file).
+
+    Checked: scores in [0, 1] with `score` the mean of `manip` and `visib`; every
+    `T_tcp_base` a finite rigid pose lying in its own cell; the grid's layer 0 at the
+    reference height (z_origin = −reference_height) and the stored build settings
+    agreeing with the header; the sample counts (cells ≤ kept ≤ read, when counted);
+    a lift and centre offsets that are ≥ 0.
+    """
+    cells = np.asarray(arrays["cells"])
+    if cells.ndim != 2 or cells.shape[1] != 6 or cells.dtype.kind not in "iu":
+        raise MapFormatError(f"{path}: cells must be (M, 6) integers, got {cells.shape}")
+    m = cells.shape[0]
+    scores = {name: np.asarray(arrays[name], float) for name in ("score", "manip", "visib")}
+    for name, a in scores.items():
+        if a.shape != (m,):
+            raise MapFormatError(f"{path}: map {name} must have shape ({m},), got {a.shape}")
+        outside = np.flatnonzero(~((a >= 0.0) & (a <= 1.0)))
+        if outside.size:
+            raise MapFormatError(
+                f"{path}: {name} of cell {int(outside[0])} is {a[outside[0]]!r}, outside [0, 1] "
+                f"({outside.size} cells)"
+            )
+    off = np.abs(scores["score"] - 0.5 * (scores["manip"] + scores["visib"]))
+    if off.size and off.max() > _SCORE_TOL:
+        raise MapFormatError(
+            f"{path}: score of cell {int(off.argmax())} is not the mean of manip and visib"
+        )
+    T = np.asarray(arrays["T_tcp_base"], float)
+    if T.shape != (m, 4, 4):
+        raise MapFormatError(f"{path}: T_tcp_base must be ({m}, 4, 4), got {T.shape}")
+    with np.errstate(invalid="ignore"):
+        R = T[:, :3, :3]
+        orthonormal = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2), initial=0)
+        rigid = (
+            np.isfinite(T).all(axis=(1, 2))
+            & (orthonormal <= _ROTATION_TOL)
+            & (np.linalg.det(R) > 0)
+            & (T[:, 3] == [0.0, 0.0, 0.0, 1.0]).all(axis=1)
+        )
+    if not rigid.all():
+        k = int(np.flatnonzero(~rigid)[0])
+        raise MapFormatError(f"{path}: T_tcp_base of cell {k} is not a finite rigid pose: {T[k]!r}")
+    moved = np.flatnonzero((grid.cells(T) != cells).any(axis=1)) if len(T) else []
+    if len(moved):
+        k = int(moved[0])
+        raise MapFormatError(
+            f"{path}: the pose of cell {k} {cells[k].tolist()} lies in another cell "
+            f"({len(moved)} cells)"
+        )
+    if grid.z_origin != -meta.reference_height:
+        raise MapFormatError(
+            f"{path}: reference height {meta.reference_height} m does not match the grid's "
+            f"layer 0 at z_origin {grid.z_origin} m (expected −reference_height)"
+        )
+    stored = meta.settings
+    if "reference_height" in stored and stored["reference_height"] != meta.reference_height:
+        raise MapFormatError(
+            f"{path}: reference height {meta.reference_height} m, but the map was built with "
+            f"{stored['reference_height']} m"
+        )
+    built = stored.get("grid", {})
+    for key in ("step", "rot_step"):
+        if key in built and built[key] != getattr(grid, key):
+            raise MapFormatError(
+                f"{path}: grid {key} {getattr(grid, key)}, but the map was built with {built[key]}"
+            )
+    if meta.n_samples and not len(cells) <= meta.n_kept <= meta.n_samples:
+        raise MapFormatError(
+            f"{path}: {len(cells)} cells from {meta.n_kept} kept of {meta.n_samples} samples "
+            "do not add up (cells ≤ kept ≤ read)"
+        )
+    for name in ("lift", "centre_angle"):
+        if getattr(meta, name) < 0:
+            raise MapFormatError(f"{path}: metadata {name} {getattr(meta, name)} is negative")
+    if min(meta.centre_error) < 0 or meta.n_kept < 0 or meta.n_samples < 0:
+        raise MapFormatError(f"{path}: negative offsets or sample counts in the metadata")
 
 
 def save_map(itcm_map: ItcmMap, path: str | Path) -> None:
@@ -103,7 +187,8 @@ def load_map(path: str | Path, robot_hash: str | None = None) -> ItcmMap:
 
     Raises:
         MapFormatError: a missing, damaged or truncated file; another format name
-            or version; a map of another robot than `robot_hash`.
+            or version; a map of another robot than `robot_hash`; numbers that are not
+            finite, out of range or disagree with each other (see `_check_consistent`).
     """
     path = Path(path)
     header, arrays = _read_npz(path)
@@ -115,7 +200,7 @@ def load_map(path: str | Path, robot_hash: str | None = None) -> ItcmMap:
             f"{path}: format version {version!r}, this program reads version {FORMAT_VERSION}"
         )
     try:
-        grid = Grid(**header["grid"])
+        grid = from_dict(Grid, header["grid"], f"{path}: grid")
         meta = _meta_from_json(header["meta"], path)
         n_cells = int(header["n_cells"])
     except (KeyError, TypeError, ValueError) as err:
@@ -126,6 +211,7 @@ def load_map(path: str | Path, robot_hash: str | None = None) -> ItcmMap:
         )
     if arrays["cells"].shape[0] != n_cells:
         raise MapFormatError(f"{path}: {arrays['cells'].shape[0]} cells, the header says {n_cells}")
+    _check_consistent(path, grid, meta, arrays)
     try:
         return ItcmMap(grid=grid, meta=meta, **arrays)
     except InvalidSetting as err:

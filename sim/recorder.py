@@ -62,6 +62,8 @@ class RecordSettings:
             raise InvalidSetting(f"record minutes must be > 0, got {self.minutes}")
         if self.shards < 1:
             raise InvalidSetting(f"record shards must be ≥ 1, got {self.shards}")
+        if self.workers < 0:
+            raise InvalidSetting(f"record workers must be ≥ 0 (0: all cores), got {self.workers}")
         ratio = self.controller.rate_hz / self.joint_state_hz
         if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             raise InvalidSetting(

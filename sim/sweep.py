@@ -56,6 +56,8 @@ class SweepSettings:
             raise InvalidSetting(f"sweep spacing, speed and yaw period must be > 0: {self}")
         if not 0 < self.yaw_span <= 1:
             raise InvalidSetting(f"sweep yaw_span must be in (0, 1], got {self.yaw_span}")
+        if self.seed < 0:
+            raise InvalidSetting(f"sweep seed must be ≥ 0, got {self.seed}")
 
 
 class Sweep:

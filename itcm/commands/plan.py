@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from itcm.atomic import atomic_path
+from itcm.commands.flags import finite_float
 from itcm.map import ItcmMap
 from itcm.mapfile import load_map
 from itcm.merge import LIFT_LIMITS, BasePose, TaskMap, plan
@@ -167,7 +168,7 @@ def add_plan_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--lift-limits",
         nargs=2,
-        type=float,
+        type=finite_float,
         default=list(LIFT_LIMITS),
         metavar=("LO", "HI"),
         help="lift range [m] a base pose may use (default: TIAGo's %(default)s)",

@@ -17,6 +17,7 @@ from typing import Any
 
 from itcm.atomic import atomic_path
 from itcm.cli import main as itcm
+from itcm.commands.flags import positive_float
 from itcm.errors import ItcmError
 from itcm.mapfile import load_map
 from itcm.merge import plan
@@ -111,7 +112,9 @@ def add_demo_command(sub: argparse._SubParsersAction) -> None:
         "its ITCM, the paper's pick-and-place planned, and the best and worst base "
         "pose filmed from the head camera. Writes PNGs, MP4s and JSON to --out.",
     )
-    p.add_argument("--minutes", type=float, default=4.0, help="sweep duration [min] (default 4)")
+    p.add_argument(
+        "--minutes", type=positive_float, default=4.0, help="sweep duration [min] (default 4)"
+    )
     p.add_argument(
         "--scenario",
         default=str(SCENARIOS / "pick_and_place.toml"),

@@ -6,23 +6,26 @@ import argparse
 import json
 from pathlib import Path
 
-from itcm.settings import from_dict, load_toml
+from itcm.commands.flags import natural_int, positive_float, positive_int
+from itcm.scenario import table
+from itcm.settings import from_dict
 from sim.commands.scene import scene_settings
 from sim.recorder import RecordSettings, record
 
 
 def record_settings(scenario: str | None, **overrides: object) -> RecordSettings:
     """`[record]` table of a scenario (or the defaults), with command-line overrides."""
-    table = {} if scenario is None else dict(load_toml(scenario).get("record", {}))
-    sweep = dict(table.get("sweep", {}))
+    record = {} if scenario is None else table(scenario, "record")
+    sweep = {} if scenario is None else table(scenario, "record.sweep")
     for key in ("seed", "strategy"):
         if overrides.get(key) is not None:
             sweep[key] = overrides.pop(key)
-    table["sweep"] = sweep
+    record["sweep"] = sweep
     if overrides.pop("no_filter", False):
-        table["master"] = {**table.get("master", {}), "filter": False}
-    table.update({k: v for k, v in overrides.items() if v is not None})
-    return from_dict(RecordSettings, table, f"{scenario or 'defaults'}: [record]")
+        master = {} if scenario is None else table(scenario, "record.master")
+        record["master"] = {**master, "filter": False}
+    record.update({k: v for k, v in overrides.items() if v is not None})
+    return from_dict(RecordSettings, record, f"{scenario or 'defaults'} [record]")
 
 
 def _record(args: argparse.Namespace) -> int:
@@ -63,11 +66,13 @@ def add_record_command(sub: argparse._SubParsersAction) -> None:
         "what was recorded so far.",
     )
     p.add_argument("scenario", nargs="?", help="scenario TOML with a [record] table")
-    p.add_argument("--minutes", type=float, help="sweep duration [min]")
+    p.add_argument("--minutes", type=positive_float, help="sweep duration [min]")
     p.add_argument("--out", required=True, help="bag path (a folder of shard bags if --shards > 1)")
-    p.add_argument("--seed", type=int, help="sweep seed")
+    p.add_argument("--seed", type=natural_int, help="sweep seed (≥ 0)")
     p.add_argument("--strategy", choices=("raster", "random"), help="sweep strategy")
-    p.add_argument("--shards", type=int, help="independent time slices (parallel processes)")
-    p.add_argument("--workers", type=int, help="processes (default: all cores)")
+    p.add_argument(
+        "--shards", type=positive_int, help="independent time slices (parallel processes)"
+    )
+    p.add_argument("--workers", type=natural_int, help="processes (default 0: all cores)")
     p.add_argument("--no-filter", action="store_true", help="record without the height filter")
     p.set_defaults(func=_record)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from itcm.atomic import atomic_path
 from itcm.errors import InvalidSetting
+from itcm.scenario import robot_table, table
 from itcm.settings import from_dict, load_toml
 from sim.physics import Physics
 from sim.scene import SceneSettings
@@ -19,12 +20,12 @@ def scene_settings(scenario: str | None) -> SceneSettings:
     if scenario is None:
         return SceneSettings()
     data = load_toml(scenario)
-    table = dict(data.get("scene", {}))
+    scene = table(scenario, "scene", data)
     if "robot" in data:
-        if "robot" in table:
+        if "robot" in scene:
             raise InvalidSetting(f"{scenario}: give the robot in [robot] only, not in [scene]")
-        table["robot"] = data["robot"]
-    return from_dict(SceneSettings, table, f"{scenario}: [scene]")
+        scene["robot"] = robot_table(scenario, data)
+    return from_dict(SceneSettings, scene, f"{scenario} [scene]")
 
 
 def render_scene(settings: SceneSettings, out: Path) -> dict[str, str]:
