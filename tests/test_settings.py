@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import pytest
 
 from itcm.errors import InvalidSetting
-from itcm.settings import from_dict, load_toml
+from itcm.settings import ALLOW_INF, MAX_MAGNITUDE, from_dict, limits, load_toml
+from itcm.task import TaskSettings
 
 
 @dataclass(frozen=True)
@@ -62,3 +64,50 @@ def test_toml_errors_name_the_file(tmp_path):
         load_toml(bad)
     with pytest.raises(InvalidSetting, match="not found"):
         load_toml(tmp_path / "missing.toml")
+
+
+@dataclass(frozen=True)
+class Bounded:
+    gain: float = 1.0
+    timeout: float = field(default=math.inf, metadata=ALLOW_INF)
+    ratio: float = field(default=0.5, metadata=limits(0.0, 1.0))
+    count: int = field(default=1, metadata=limits(1))
+    point: tuple[float, float] | None = None
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"gain": math.nan}, r"t\.gain: must be a number, got nan"),
+        ({"gain": math.inf}, r"t\.gain: must be finite, got inf"),
+        ({"gain": -math.inf}, r"t\.gain: must be finite, got -inf"),
+        ({"gain": 1e308}, r"t\.gain: 1e\+308 is out of range"),
+        ({"timeout": math.nan}, r"t\.timeout: must be a number, got nan"),
+        ({"ratio": 1.5}, r"t\.ratio: must be in \[0, 1\], got 1\.5"),
+        ({"count": 0}, r"t\.count: must be in \[1, inf\], got 0"),
+        ({"point": [0.0, math.nan]}, r"t\.point\[1\]: must be a number, got nan"),
+        ({"point": [0.0, "a"]}, r"t\.point\[1\]: expected a number, got 'a'"),
+    ],
+)
+def test_numbers_are_finite_and_in_range(data, message):
+    with pytest.raises(InvalidSetting, match=message):
+        from_dict(Bounded, data, "t")
+
+
+def test_inf_only_where_the_field_opts_in():
+    assert from_dict(Bounded, {"timeout": math.inf}).timeout == math.inf
+    assert from_dict(Bounded, {"gain": -MAX_MAGNITUDE}).gain == -MAX_MAGNITUDE
+    assert from_dict(Bounded, {"ratio": 1, "count": 3}) == Bounded(ratio=1.0, count=3)
+
+
+@pytest.mark.parametrize("value", [5, "x", [1, 2]])
+def test_a_scalar_for_a_table_is_refused(value):
+    with pytest.raises(InvalidSetting, match=r"t\.inner: expected a table of settings"):
+        from_dict(Outer, {"inner": value}, "t")
+    with pytest.raises(InvalidSetting, match=r"top: expected a table of settings"):
+        from_dict(Outer, value, "top")
+
+
+def test_post_init_errors_name_the_place():
+    with pytest.raises(InvalidSetting, match=r"f\.toml \[task\]: task\.height must be > 0 m"):
+        from_dict(TaskSettings, {"height": 0.0}, "f.toml [task]")
