@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from rosbags.rosbag2 import Writer as Ros2Writer
+from rosbags.typesys import Stores, get_typestore
 
 from itcm.builder import BuildSettings, build_map
 from itcm.cli import main
@@ -12,6 +14,8 @@ from itcm.errors import InvalidRecording, InvalidSetting
 from itcm.mapfile import load_map
 from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME, RobotSettings
 from itcm.scenario import load_build, load_robot
+
+JS = "sensor_msgs/msg/JointState"
 
 
 def _samples(kin, rng, n, height=0.41):
@@ -103,3 +107,57 @@ def test_scenario_errors_are_clear(tmp_path):
         load_build(bad)
     assert load_build(None) == BuildSettings() and load_robot(None) == RobotSettings()
     assert main(["export", str(tmp_path / "none.npz")]) == 2
+
+
+def _files(folder):
+    return {p: p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_an_out_of_limit_sample_names_its_file(kin, rng, tmp_path, capsys):
+    q, lift = _samples(kin, rng, 60)
+    bad = q[30:].copy()
+    bad[4, 3] = kin.arm_upper[3] + 0.2
+    _write_npz(tmp_path / "a.npz", q[:30], lift[:30])
+    _write_npz(tmp_path / "b.npz", bad, lift[30:])
+    before = _files(tmp_path)
+    argv = ["build", str(tmp_path / "a.npz"), str(tmp_path / "b.npz"), "--out", "m.npz"]
+    assert main([*argv[:-1], str(tmp_path / "m.npz")]) == 2
+    err = capsys.readouterr().err
+    assert f"{tmp_path / 'b.npz'}: arm_4_joint = {bad[4, 3]:.6g} at sample 4 is outside" in err
+    assert _files(tmp_path) == before
+
+
+def test_build_reads_another_topic_and_joint_names(kin, rng, tmp_path, capsys):
+    """A TIAGo++-like bag: /robot/joint_states with arm_left_N_joint names."""
+    q, lift = _samples(kin, rng, 400)
+    names = [LIFT_JOINT, *(f"arm_left_{i}_joint" for i in range(1, 8))]
+    bag = tmp_path / "tiago++"
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    with Ros2Writer(bag, version=9) as writer:
+        conn = writer.add_connection("/robot/joint_states", JS, typestore=ts)
+        for k, row in enumerate(np.concatenate([lift[:, None], q], axis=1)):
+            sec, nanosec = divmod(1_000_000_000 + k * 20_000_000, 1_000_000_000)
+            stamp = ts.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
+            msg = ts.types[JS](
+                header=ts.types["std_msgs/msg/Header"](stamp=stamp, frame_id=""),
+                name=names,
+                position=row,
+                velocity=np.zeros(0),
+                effort=np.zeros(0),
+            )
+            writer.write(conn, 1_000_000_000 + k * 20_000_000, ts.serialize_cdr(msg, JS))
+    out = tmp_path / "m.npz"
+    assert main(["build", str(bag), "--out", str(out)]) == 2
+    assert "no topic '/joint_states'" in capsys.readouterr().err
+    argv = ["build", str(bag), "--out", str(out), "--topic", "/robot/joint_states"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "lacks the arm joints" in err and "[robot.joints]" in err and not out.exists()
+    scenario = tmp_path / "tiago++.toml"
+    mapping = "\n".join(f'arm_{i}_joint = "arm_left_{i}_joint"' for i in range(1, 8))
+    scenario.write_text(f"[robot.joints]\n{mapping}\n")
+    assert main([*argv, "--scenario", str(scenario)]) == 0
+    expected = build_map(q, lift, kin, BuildSettings())
+    m = load_map(out)
+    np.testing.assert_array_equal(m.cells, expected.cells)
+    np.testing.assert_array_equal(m.score, expected.score)

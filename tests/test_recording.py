@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rosbags.highlevel import AnyReader
 from rosbags.rosbag1 import Writer as Ros1Writer
 from rosbags.rosbag2 import Writer as Ros2Writer
 from rosbags.typesys import Stores, get_typestore
@@ -14,7 +15,7 @@ from rosbags.typesys.store import Typestore
 
 from itcm.bags import BagWriter
 from itcm.errors import InvalidRecording, InvalidSetting, UnknownName
-from itcm.recording import NPZ_RATE_HZ, Recording, load_recording, save_npz
+from itcm.recording import NPZ_RATE_HZ, JointNames, Recording, load_recording, save_npz
 from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT
 
 NAMES = (LIFT_JOINT, *ARM_JOINTS, *HEAD_JOINTS)
@@ -315,3 +316,122 @@ def test_empty_recordings(tmp_path: Path) -> None:
         load_recording([tmp_path / "e.npz"])
     with pytest.raises(InvalidRecording, match="empty"):
         Recording(names=NAMES, positions=np.zeros((0, len(NAMES))), stamps=np.zeros(0, np.int64))
+
+
+def _deserialised(path: Path, topic: str = "/joint_states") -> tuple[list, np.ndarray, list]:
+    """Names, header stamps [ns] and positions of every message, by rosbags' deserialiser."""
+    names, stamps, positions = [], [], []
+    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
+        conns = [c for c in reader.connections if c.topic == topic]
+        for conn, _, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            names.append(tuple(msg.name))
+            stamps.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+            positions.append(msg.position)
+    return names, np.array(stamps), positions
+
+
+@pytest.mark.parametrize("little_endian", [True, False])
+def test_bulk_decoding_equals_rosbags_deserialiser(tmp_path: Path, little_endian: bool) -> None:
+    """Frame ids, velocities and efforts of several lengths, names in two orders, in
+    both CDR byte orders: the bulk decoder gives what rosbags' deserialiser gives."""
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    rng = np.random.default_rng(21)
+    path = tmp_path / "run"
+    with Ros2Writer(path, version=9) as writer:
+        conn = writer.add_connection("/joint_states", JS, typestore=ts)
+        other = writer.add_connection("/chatter", "std_msgs/msg/String", typestore=ts)
+        for k in range(90):
+            names = list(NAMES if k % 4 else reversed(NAMES))
+            sec, nanosec = divmod(T0_NS + k * DT_NS, 1_000_000_000)
+            msg = ts.types[JS](
+                header=ts.types["std_msgs/msg/Header"](
+                    stamp=ts.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec),
+                    frame_id="odom" * (k % 3),
+                ),
+                name=names,
+                position=rng.normal(size=len(names)),
+                velocity=rng.normal(size=len(names) * (k % 2)),
+                effort=np.zeros(0),
+            )
+            raw = ts.serialize_cdr(msg, JS, little_endian=little_endian)
+            writer.write(conn, T0_NS + k * DT_NS, raw)
+            text = ts.types["std_msgs/msg/String"](data="x" * k)
+            writer.write(other, T0_NS + k * DT_NS, ts.serialize_cdr(text, "std_msgs/msg/String"))
+    names, stamps, positions = _deserialised(path)
+    rec = load_recording([path])
+    np.testing.assert_array_equal(rec.stamps, stamps)
+    for k in range(90):
+        expected = dict(zip(names[k], positions[k], strict=True))
+        np.testing.assert_array_equal(rec.positions[k], [expected[n] for n in rec.names])
+
+
+def test_a_damaged_message_names_the_bag(tmp_path: Path) -> None:
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    good = bytes(ts.serialize_cdr(_joint_state(ts, T0_NS, NAMES, np.zeros(len(NAMES))), JS))
+    path = tmp_path / "run"
+    with Ros2Writer(path, version=9) as writer:
+        conn = writer.add_connection("/joint_states", JS, typestore=ts)
+        writer.write(conn, T0_NS, good)
+        writer.write(conn, T0_NS + DT_NS, good[:-40])  # cut inside the positions
+    with pytest.raises(InvalidRecording, match=r"run: /joint_states: message 1 is damaged"):
+        load_recording([path])
+
+
+TIAGO_PLUS_PLUS = (
+    LIFT_JOINT,
+    *(f"arm_left_{i}_joint" for i in range(1, 8)),
+    *(f"arm_right_{i}_joint" for i in range(1, 8)),
+    *HEAD_JOINTS,
+)
+
+
+def test_a_joint_name_map_reads_a_tiago_plus_plus_bag(tmp_path: Path) -> None:
+    stamps, q = _random(22, 40, len(TIAGO_PLUS_PLUS))
+    path = _bag(tmp_path / "tiago++", stamps, q, names=TIAGO_PLUS_PLUS)
+    with pytest.raises(InvalidRecording) as err:
+        load_recording([path])
+    message = str(err.value)
+    assert "tiago++: the recording lacks the arm joints" in message
+    assert all(f"'arm_{i}_joint'" in message for i in range(1, 8))
+    assert "[robot.joints]" in message and "arm_left_1_joint" in message
+    left = JointNames(**{f"arm_{i}_joint": f"arm_left_{i}_joint" for i in range(1, 8)})
+    rec = load_recording([path], joints=left)
+    np.testing.assert_array_equal(rec.arm(), q[:, 1:8])
+    np.testing.assert_array_equal(rec.lift(), q[:, 0])
+    right = JointNames(**{f"arm_{i}_joint": f"arm_right_{i}_joint" for i in range(1, 8)})
+    np.testing.assert_array_equal(load_recording([path], joints=right).arm(), q[:, 8:15])
+    assert "arm_right_1_joint" not in load_recording([path], joints=right).names
+
+
+def test_a_mapped_name_replaces_the_column_of_that_name(tmp_path: Path) -> None:
+    stamps, q = _random(23, 10, len(NAMES) + 1)
+    names = (*NAMES, "arm_1_joint_sensor")
+    path = _bag(tmp_path / "run", stamps, q, names=names)
+    rec = load_recording([path], joints=JointNames(arm_1_joint="arm_1_joint_sensor"))
+    np.testing.assert_array_equal(rec.joint("arm_1_joint"), q[:, -1])
+    assert rec.names.count("arm_1_joint") == 1 and "arm_1_joint_sensor" not in rec.names
+
+
+def test_every_missing_joint_is_named_at_once(tmp_path: Path) -> None:
+    names = [n for n in NAMES if n not in ("arm_3_joint", "arm_6_joint", LIFT_JOINT)]
+    path = _bag(tmp_path / "run", *_random(24, 5, len(names)), names=names)
+    with pytest.raises(
+        InvalidRecording,
+        match=r"run: the recording lacks the arm and lift joints "
+        r"\['arm_3_joint', 'arm_6_joint', 'torso_lift_joint'\]",
+    ):
+        load_recording([path])
+    mapped = JointNames(arm_3_joint="left_3")
+    with pytest.raises(InvalidRecording, match=r"arm_3_joint \(recorded as 'left_3'\)"):
+        load_recording([path], joints=mapped)
+
+
+def test_recording_parts_give_each_file_its_rows(tmp_path: Path) -> None:
+    a = _bag(tmp_path / "a", *_random(25, 7))
+    b = _bag(tmp_path / "b", *_random(26, 5))
+    rec = load_recording([a, b])
+    assert rec.counts == (7, 5)
+    assert rec.parts() == [(str(a), slice(0, 7)), (str(b), slice(7, 12))]
+    with pytest.raises(InvalidRecording, match="counts"):
+        Recording(rec.names, rec.positions, rec.stamps, rec.sources, (7, 4))
