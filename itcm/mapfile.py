@@ -86,8 +86,8 @@ def _check_consistent(path: Path, grid: Grid, meta: MapMeta, arrays: dict[str, n
         outside = np.flatnonzero(~((a >= 0.0) & (a <= 1.0)))
         if outside.size:
             raise MapFormatError(
-                f"{path}: {name} of cell {int(outside[0])} is {a[outside[0]]!r}, outside [0, 1] "
-                f"({outside.size} cells)"
+                f"{path}: {name} of cell {int(outside[0])} is {float(a[outside[0]])!r}, "
+                f"outside [0, 1] ({outside.size} cells)"
             )
     off = np.abs(scores["score"] - 0.5 * (scores["manip"] + scores["visib"]))
     if off.size and off.max() > _SCORE_TOL:
@@ -109,13 +109,6 @@ def _check_consistent(path: Path, grid: Grid, meta: MapMeta, arrays: dict[str, n
     if not rigid.all():
         k = int(np.flatnonzero(~rigid)[0])
         raise MapFormatError(f"{path}: T_tcp_base of cell {k} is not a finite rigid pose: {T[k]!r}")
-    moved = np.flatnonzero((grid.cells(T) != cells).any(axis=1)) if len(T) else []
-    if len(moved):
-        k = int(moved[0])
-        raise MapFormatError(
-            f"{path}: the pose of cell {k} {cells[k].tolist()} lies in another cell "
-            f"({len(moved)} cells)"
-        )
     if grid.z_origin != -meta.reference_height:
         raise MapFormatError(
             f"{path}: reference height {meta.reference_height} m does not match the grid's "
@@ -133,6 +126,13 @@ def _check_consistent(path: Path, grid: Grid, meta: MapMeta, arrays: dict[str, n
             raise MapFormatError(
                 f"{path}: grid {key} {getattr(grid, key)}, but the map was built with {built[key]}"
             )
+    moved = np.flatnonzero((grid.cells(T) != cells).any(axis=1)) if len(T) else []
+    if len(moved):
+        k = int(moved[0])
+        raise MapFormatError(
+            f"{path}: the pose of cell {k} {cells[k].tolist()} lies in another cell "
+            f"({len(moved)} cells)"
+        )
     if meta.n_samples and not len(cells) <= meta.n_kept <= meta.n_samples:
         raise MapFormatError(
             f"{path}: {len(cells)} cells from {meta.n_kept} kept of {meta.n_samples} samples "

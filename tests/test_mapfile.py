@@ -10,11 +10,13 @@ import numpy as np
 import pytest
 
 from itcm.builder import build_map
+from itcm.cli import main
 from itcm.errors import MapFormatError
 from itcm.grid import Grid
 from itcm.map import ItcmMap
 from itcm.mapfile import export_text, import_text, load_map, save_map
 from itcm.robot import TCP_FRAME
+from tests.paths import SCENARIOS
 
 
 @pytest.fixture(scope="module")
@@ -187,3 +189,76 @@ def test_text_import_refuses_two_rows_in_one_cell(tmp_path):
     export_text(m, path)
     with pytest.raises(MapFormatError, match=r"lines 1 and 2 fall in the same cell"):
         import_text(path, grid)
+
+
+def _edit(path, out, arrays=None, meta=None, grid=None):
+    """Copy the map file at `path` to `out`, with some arrays and metadata replaced."""
+    with np.load(path) as npz:
+        data = {k: npz[k].copy() for k in npz.files}
+    header = json.loads(str(data.pop("meta")[()]))
+    header["meta"].update(meta or {})
+    header["grid"].update(grid or {})
+    data.update(arrays or {})
+    np.savez_compressed(out, meta=np.array(json.dumps(header)), **data)
+    return out
+
+
+def _damaged_copies(itcm_map):
+    """(name, arrays, meta, grid, message) of each edit that must be refused."""
+    T = itcm_map.T_tcp_base.copy()
+    T[7, 0, 3] = np.inf
+    moved = itcm_map.T_tcp_base.copy()
+    moved[3, :3, 3] += 0.2  # four steps away from its cell
+    tilted = itcm_map.T_tcp_base.copy()
+    tilted[5, :3, :3] *= 1.01
+    score = itcm_map.score.copy()
+    score[2] = 7.0
+    visib = itcm_map.visib.copy()
+    visib[9] = 1.0 - visib[9] if visib[9] != 0.5 else 0.0
+    n = itcm_map.meta.n_samples
+    return [
+        ("inf pose", {"T_tcp_base": T}, None, None, r"T_tcp_base of cell 7 is not a finite rigid"),
+        ("scaled rotation", {"T_tcp_base": tilted}, None, None, "cell 5 is not a finite rigid"),
+        ("moved pose", {"T_tcp_base": moved}, None, None, r"pose of cell 3 .* another cell"),
+        ("score 7", {"score": score}, None, None, r"score of cell 2 is 7\.0, outside \[0, 1\]"),
+        ("score not the mean", {"visib": visib}, None, None, "not the mean of manip and visib"),
+        ("reference height", None, {"reference_height": 0.5}, None, r"reference height 0\.5 m"),
+        ("z_origin", None, None, {"z_origin": -0.5}, r"grid's layer 0 at z_origin -0\.5"),
+        ("nan lift", None, {"lift": math.nan}, None, r"metadata\.lift: must be a number"),
+        ("inf centre", None, {"centre_angle": math.inf}, None, r"centre_angle: must be finite"),
+        ("negative lift", None, {"lift": -0.1}, None, "metadata lift -0.1 is negative"),
+        ("kept > read", None, {"n_kept": n + 1}, None, r"do not add up \(cells ≤ kept ≤ read\)"),
+        ("step", None, None, {"step": 0.1}, r"grid step 0\.1, but the map was built with 0\.05"),
+        ("inf step", None, None, {"step": math.inf}, r"grid\.step: must be finite"),
+        ("string lift", None, {"lift": "high"}, None, r"metadata\.lift: expected a number"),
+    ]
+
+
+EDITS = ["inf pose", "scaled rotation", "moved pose", "score 7", "score not the mean"]
+EDITS += ["reference height", "z_origin", "nan lift", "inf centre", "negative lift"]
+EDITS += ["kept > read", "step", "inf step", "string lift"]
+
+
+@pytest.mark.parametrize("edit", EDITS)
+def test_inconsistent_or_out_of_range_maps_are_refused(itcm_map, tmp_path, edit):
+    path = tmp_path / "map.npz"
+    save_map(itcm_map, path)
+    assert len(load_map(path)) == len(itcm_map)
+    cases = {case[0]: case[1:] for case in _damaged_copies(itcm_map)}
+    assert sorted(cases) == sorted(EDITS)
+    arrays, meta, grid, message = cases[edit]
+    out = _edit(path, tmp_path / "edited.npz", arrays, meta, grid)
+    with pytest.raises(MapFormatError, match=rf"edited\.npz: .*{message}"):
+        load_map(out)
+
+
+def test_plan_refuses_an_edited_map_with_exit_2(itcm_map, tmp_path, capsys):
+    path = tmp_path / "map.npz"
+    save_map(itcm_map, path)
+    score = itcm_map.score.copy()
+    score[0] = 7.0
+    bad = _edit(path, tmp_path / "bad.npz", {"score": score})
+    before = {p: p.read_bytes() for p in tmp_path.iterdir()}
+    assert main(["plan", str(SCENARIOS / "pick_and_place.toml"), "--map", str(bad)]) == 2
+    assert "bad.npz: score of cell 0 is 7.0, outside [0, 1]" in capsys.readouterr().err
+    assert {p: p.read_bytes() for p in tmp_path.iterdir()} == before
