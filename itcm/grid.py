@@ -63,6 +63,8 @@ class Grid:
         turns = 2 * math.pi / self.rot_step if self.rot_step > 0 else 0.0
         if not (self.rot_step > 0 and abs(turns - round(turns)) < 1e-9):
             raise InvalidSetting(f"grid rot_step must divide 2π, got {self.rot_step}")
+        if turns >= _OFFSET:  # a rotation index must fit its bits of a cell key
+            raise InvalidSetting(f"grid rot_step must be ≥ 2π/{_OFFSET} rad, got {self.rot_step}")
 
     @property
     def rot_bins(self) -> int:

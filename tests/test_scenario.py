@@ -191,12 +191,33 @@ def test_scene_base_pose_with_a_string_exits_2(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-def test_build_settings_with_nan_exit_2(tmp_path, capsys):
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[build]\npenalty_k = nan\n", "b.toml [build].penalty_k: must be a number, got nan"),
+        ("[build.grid]\nrot_step = 1e-300\n", "grid rot_step must be ≥ 2π/512 rad"),
+        ("[build.grid]\nstep = inf\n", "b.toml [build].grid.step: must be finite, got inf"),
+        ("build = []\n", "b.toml: [build] must be a table, got []"),
+        ("[robot]\njoints = 4\n", "b.toml: [robot.joints] must be a table, got 4"),
+        ("[robot]\ntcp_offset = -inf\n", "b.toml [robot].tcp_offset: must be finite"),
+    ],
+)
+def test_build_scenario_values_exit_2(tmp_path, capsys, text, message):
     scenario = tmp_path / "b.toml"
-    scenario.write_text("[build]\npenalty_k = nan\n")
+    scenario.write_text(text)
     shutil.copy(SCENARIOS / "pick_and_place.toml", tmp_path / "unrelated.toml")
     before = _files(tmp_path)
     argv = ["build", str(tmp_path / "x.npz"), "--out", str(tmp_path / "m.npz")]
     assert main([*argv, "--scenario", str(scenario)]) == 2
-    assert "b.toml [build].penalty_k: must be a number, got nan" in capsys.readouterr().err
+    assert message in capsys.readouterr().err
     assert _files(tmp_path) == before
+
+
+@pytest.mark.parametrize("limits", [["nan", "0.3"], ["0", "inf"], ["0", "x"]])
+def test_plan_lift_limits_must_be_finite(tmp_path, ring, capsys, limits):
+    scenario = tmp_path / "pp.toml"
+    scenario.write_text(PICK_AND_PLACE)
+    with pytest.raises(SystemExit) as done:
+        main(["plan", str(scenario), "--map", str(ring), "--lift-limits", *limits])
+    assert done.value.code == 2
+    assert "argument --lift-limits: " in capsys.readouterr().err
