@@ -18,7 +18,7 @@ from pathlib import Path
 
 from itcm.errors import InvalidRecording
 from itcm.partial import is_partial, readable_bags
-from itcm.recording import Recording, expand_paths, load_recording
+from itcm.recording import JointNames, Recording, expand_paths, load_recording
 
 
 def _check_unambiguous(path: Path) -> None:
@@ -60,6 +60,7 @@ def recording_paths(paths: Sequence[str | Path]) -> list[Path]:
 def read_recordings(
     paths: Sequence[str | Path],
     topic: str = "/joint_states",
+    joints: JointNames | None = None,
     warn: Callable[[str], None] = print,
 ) -> Recording:
     """`load_recording` of `paths` after `recording_paths`; partial recordings included.
@@ -83,7 +84,7 @@ def read_recordings(
                 readable.append(copy)
                 names[str(copy)] = str(original)
         try:
-            recording = load_recording(readable, topic)
+            recording = load_recording(readable, topic, joints)
         except InvalidRecording as err:
             message = str(err)
             for copy, original in names.items():

@@ -1,13 +1,16 @@
 """`itcm build`: recordings → ITCM file; `itcm export`: a map file → text and PNG.
 
-    itcm build BAGS... --out MAP [--scenario FILE] [--png PATH] [--text PATH] [--overwrite]
+    itcm build BAGS... --out MAP [--scenario FILE] [--topic NAME] [--png PATH] [--text PATH]
+               [--overwrite]
     itcm export MAP [--text PATH] [--png PATH] [--overwrite]
 
 A scenario file's `[build]` table sets `BuildSettings`, its `[robot]` table
-`RobotSettings`. Every output is written atomically, and only after the whole map
-is built, so a bad recording leaves no file behind. Outputs follow `itcm.outputs`:
-an existing one is an error unless `--overwrite` is given and it is an earlier
-output of the same kind; an input is never an output.
+`RobotSettings` and its `[robot.joints]` table the recording's joint names
+(`JointNames`, for a robot that names its joints otherwise). Every output is
+written atomically, and only after the whole map is built, so a bad recording
+leaves no file behind. Outputs follow `itcm.outputs`: an existing one is an error
+unless `--overwrite` is given and it is an earlier output of the same kind; an
+input is never an output.
 """
 
 from __future__ import annotations
@@ -21,36 +24,15 @@ from pathlib import Path
 import numpy as np
 
 from itcm import outputs
-from itcm.builder import BuildSettings, build_map
-from itcm.errors import InvalidSetting
+from itcm.builder import BuildSettings, build_map, validate_samples
+from itcm.errors import InvalidRecording, InvalidSetting
 from itcm.inputs import read_recordings, recording_paths
 from itcm.map import ItcmMap
 from itcm.mapfile import export_text, load_map, save_map
 from itcm.plot import plot_map
-from itcm.robot import RobotSettings, TiagoKinematics
-from itcm.settings import from_dict, load_toml
-
-
-def _table(data: dict, name: str, path: str | Path) -> dict:
-    table = data.get(name, {})
-    if not isinstance(table, dict):
-        raise InvalidSetting(f"{path}: [{name}] must be a table")
-    return table
-
-
-def load_robot(path: str | Path | None) -> RobotSettings:
-    """Robot settings from a scenario file's `[robot]` table (defaults without one)."""
-    if path is None:
-        return RobotSettings()
-    return from_dict(RobotSettings, _table(load_toml(path), "robot", path), f"{path} [robot]")
-
-
-def load_scenario(path: str | Path | None) -> tuple[BuildSettings, RobotSettings]:
-    """Build and robot settings from a scenario file's `[build]` and `[robot]` tables."""
-    if path is None:
-        return BuildSettings(), RobotSettings()
-    build = _table(load_toml(path), "build", path)
-    return from_dict(BuildSettings, build, f"{path} [build]"), load_robot(path)
+from itcm.recording import Recording
+from itcm.robot import TiagoKinematics
+from itcm.scenario import load_build, load_joint_names, load_robot
 
 
 def summary(itcm_map: ItcmMap, seconds: float | None = None) -> str:
@@ -102,8 +84,26 @@ def build_and_write(
     return itcm_map, seconds
 
 
+def check_samples(
+    recording: Recording, kinematics: TiagoKinematics, settings: BuildSettings
+) -> None:
+    """`validate_samples` file by file, so that a bad sample names its file.
+
+    Raises:
+        InvalidRecording: "FILE: JOINT = value at sample i is outside its limits …",
+            i counted within FILE.
+    """
+    arm, lift = recording.arm(), recording.lift()
+    for source, rows in recording.parts():
+        try:
+            validate_samples(arm[rows], lift[rows], kinematics, settings)
+        except InvalidRecording as err:
+            raise InvalidRecording(f"{source}: {err}") from err
+
+
 def run_build(args: argparse.Namespace) -> int:
-    settings, robot = load_scenario(args.scenario)
+    settings, robot = load_build(args.scenario), load_robot(args.scenario)
+    joints = load_joint_names(args.scenario)
     paths = recording_paths(args.bags)
     inputs = [*args.bags, *paths, *([args.scenario] if args.scenario else [])]
     with outputs.claimed(
@@ -111,8 +111,10 @@ def run_build(args: argparse.Namespace) -> int:
         overwrite=args.overwrite,
         inputs=inputs,
     ):
-        _stage(f"reading {len(paths)} recording(s)")
-        recording = read_recordings(paths, warn=_stage)
+        _stage(f"reading {len(paths)} recording(s), topic {args.topic}")
+        recording = read_recordings(paths, args.topic, joints, warn=_stage)
+        kinematics = TiagoKinematics(robot)
+        check_samples(recording, kinematics, settings)
         _stage(
             f"building the map from {len(recording)} samples "
             f"({recording.duration_s / 60:.1f} min of recording)"
@@ -120,7 +122,7 @@ def run_build(args: argparse.Namespace) -> int:
         itcm_map, seconds = build_and_write(
             recording.arm(),
             recording.lift(),
-            TiagoKinematics(robot),
+            kinematics,
             settings,
             args.out,
             recording.sources,
@@ -164,7 +166,15 @@ def add_build_command(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("bags", nargs="+", metavar="BAGS", help="recordings to read")
     p.add_argument("--out", required=True, metavar="MAP", help="map file to write (.npz)")
-    p.add_argument("--scenario", metavar="FILE", help="scenario TOML ([build], [robot])")
+    p.add_argument(
+        "--scenario", metavar="FILE", help="scenario TOML ([build], [robot], [robot.joints])"
+    )
+    p.add_argument(
+        "--topic",
+        default="/joint_states",
+        metavar="NAME",
+        help="sensor_msgs/JointState topic of the bags (default: %(default)s)",
+    )
     p.add_argument("--png", metavar="PATH", help="also write a top-down picture (.png)")
     p.add_argument("--text", metavar="PATH", help="also write the thesis' text format (.txt)")
     _add_overwrite(p)

@@ -23,13 +23,14 @@ import numpy as np
 
 from itcm import outputs
 from itcm.atomic import atomic_path
-from itcm.commands.build import load_robot
+from itcm.commands.flags import finite_float
 from itcm.map import ItcmMap
 from itcm.mapfile import load_map
 from itcm.merge import LIFT_LIMITS, BasePose, TaskMap, plan
 from itcm.plot import plot_task_map
 from itcm.robot import TiagoKinematics
-from itcm.task import Task, TaskSettings, load_task_settings
+from itcm.scenario import load_robot, load_task_settings
+from itcm.task import Task, TaskSettings
 
 
 def _pose_line(name: str, pose: BasePose) -> str:
@@ -179,7 +180,7 @@ def add_plan_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--lift-limits",
         nargs=2,
-        type=float,
+        type=finite_float,
         default=list(LIFT_LIMITS),
         metavar=("LO", "HI"),
         help="lift range [m] a base pose may use (default: TIAGo's %(default)s)",

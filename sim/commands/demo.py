@@ -19,11 +19,12 @@ from typing import Any
 from itcm import outputs
 from itcm.atomic import atomic_path
 from itcm.cli import main as itcm
+from itcm.commands.flags import positive_float
 from itcm.errors import ItcmError
 from itcm.mapfile import load_map
 from itcm.merge import plan
 from itcm.resources import SCENARIOS
-from itcm.task import load_task_settings
+from itcm.scenario import load_task_settings
 from sim.commands.scene import render_scene, scene_settings
 from sim.film import film_pick
 from sim.reach import reach_position
@@ -138,7 +139,9 @@ def add_demo_command(sub: argparse._SubParsersAction) -> None:
         "its ITCM, the paper's pick-and-place planned, and the best and worst base "
         "pose filmed from the head camera. Writes PNGs, MP4s and JSON to --out.",
     )
-    p.add_argument("--minutes", type=float, default=4.0, help="sweep duration [min] (default 4)")
+    p.add_argument(
+        "--minutes", type=positive_float, default=4.0, help="sweep duration [min] (default 4)"
+    )
     p.add_argument(
         "--scenario",
         default=str(SCENARIOS / "pick_and_place.toml"),
