@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from itcm.merge import BasePose
-from itcm.task import load_task_settings, make_task
+from itcm.scenario import load_task_settings
+from itcm.task import make_task
 from sim.film import film_pick
 from sim.scene import CameraSettings, SceneSettings
 from tests.maps import GRID
