@@ -11,8 +11,15 @@
 and returns one `Recording`: a (N, J) table of joint positions [rad or m] with a
 column per joint name and a time stamp per row. A sample's time is its message's
 `header.stamp`, or the bag's log time when the header stamp is zero (publishers that
-leave the header empty). Files that cannot be read, lack the topic or the arm joints,
-hold non-finite values or no samples raise `InvalidRecording` naming the file.
+leave the header empty). Files that cannot be read, lack the topic or the arm and
+lift joints, hold non-finite values or no samples raise `InvalidRecording` naming the
+file. A robot that names its joints otherwise (a TIAGo++: `arm_left_1_joint` …) is
+read through a `JointNames` map, a scenario's `[robot.joints]` table.
+
+Only the messages of the joint-state topic are read, in bulk: from sqlite3 storage the
+rows of that topic alone, and the messages decoded with numpy rather than one by one
+(see `_sqlite_messages` and `_decode`); ROS 1, mcap and compressed bags are read
+through rosbags.
 """
 
 from __future__ import annotations
