@@ -265,7 +265,7 @@ class _Layout(NamedTuple):
     """Where a serialised JointState keeps its fields (byte offsets into the message)."""
 
     names: tuple[str, ...]
-    fixed: np.ndarray  # indices of the bytes every message of this layout shares
+    fixed: tuple[slice, ...]  # the bytes every message of this layout shares
     positions: int  # offset of the first position
     count: int  # number of positions
     order: str  # numpy byte order of the message: "<" or ">"
@@ -307,7 +307,7 @@ def _layout(raw: bytes, ros1: bool) -> _Layout:
     first = aligned(pos, 8)
     if first + 8 * n_positions > len(raw):
         raise InvalidRecording(f"a message of {len(raw)} bytes ends inside its positions")
-    shared = np.r_[12:pos] if ros1 else np.r_[0:4, 12:pos]  # all but seq and stamp
+    shared = (slice(12, pos),) if ros1 else (slice(0, 4), slice(12, pos))  # not seq, stamp
     return _Layout(tuple(names), shared, first, n_positions, order)
 
 
@@ -337,30 +337,30 @@ def _decode(
     for length in np.unique(lengths):
         rows = np.flatnonzero(lengths == length)
         data = np.frombuffer(b"".join([raws[i] for i in rows]), np.uint8).reshape(-1, length)
-        todo = np.arange(len(rows))
-        while todo.size:
+        while rows.size:  # data: the messages of `rows` not decoded yet
             try:
-                layout = _layout(bytes(data[todo[0]]), ros1)
+                layout = _layout(bytes(data[0]), ros1)
             except (struct.error, UnicodeDecodeError, InvalidRecording) as err:
-                raise InvalidRecording(f"message {int(rows[todo[0]])} is damaged: {err}") from err
-            shared = data[np.ix_(todo, layout.fixed)]
-            same = (shared == shared[0]).all(axis=1)
-            group, todo = todo[same], todo[~same]
+                raise InvalidRecording(f"message {int(rows[0])} is damaged: {err}") from err
+            same = np.ones(len(rows), dtype=bool)
+            for part in layout.fixed:
+                same &= (data[:, part] == data[0, part]).all(axis=1)
+            group = data if same.all() else data[same]
             key = layout_ids.setdefault(layout.names, len(layout_ids))
             if len(layout.names) != layout.count:
-                i = int(rows[group[0]])
                 raise InvalidRecording(
-                    f"message {i} has {len(layout.names)} joint names but {layout.count} positions"
+                    f"message {int(rows[0])} has {len(layout.names)} joint names "
+                    f"but {layout.count} positions"
                 )
-            head = data[group, 4:12].copy()
+            head = group[:, 4:12].copy()
             sec = head[:, :4].view(layout.order + ("u4" if ros1 else "i4"))[:, 0]
             nanosec = head[:, 4:].view(layout.order + "u4")[:, 0]
             end = layout.positions + 8 * layout.count
-            block = data[group, layout.positions : end].copy().view(layout.order + "f8")
-            out = rows[group]
+            block = group[:, layout.positions : end].copy().view(layout.order + "f8")
+            out, rows, data = rows[same], rows[~same], data[~same]
             keys[out] = key
             stamps[out] = sec.astype(np.int64) * _NS_PER_S + nanosec.astype(np.int64)
-            offsets[out] = used + np.arange(len(group)) * layout.count
+            offsets[out] = used + np.arange(len(out)) * layout.count
             used += block.size
             blocks.append(block.ravel())
     flat = np.concatenate(blocks).astype(np.float64) if blocks else np.zeros(0)
