@@ -266,7 +266,8 @@ def import_text(path: str | Path, grid: Grid, meta: MapMeta | None = None) -> It
 
     Raises:
         MapFormatError: a row that is not 13 finite numbers (naming the line), a
-            rotation that is not orthonormal, or two rows in the same cell.
+            rotation that is not orthonormal, a score outside [0, 1], or two rows in
+            the same cell.
     """
     path = Path(path)
     rows, lines = _parse_rows(path)
@@ -279,6 +280,10 @@ def import_text(path: str | Path, grid: Grid, meta: MapMeta | None = None) -> It
     if not_rotation.any():
         line = lines[np.flatnonzero(not_rotation)[0]]
         raise MapFormatError(f"{path}:{line}: R11 … R33 is not a rotation matrix")
+    outside = np.flatnonzero(~((rows[:, 0] >= 0.0) & (rows[:, 0] <= 1.0)))
+    if outside.size:
+        line, score = lines[outside[0]], float(rows[outside[0], 0])
+        raise MapFormatError(f"{path}:{line}: score {score!r} is outside [0, 1]")
     cells = grid.cells(T)
     keys = Grid.keys(cells)
     order = np.argsort(keys, kind="stable")

@@ -175,6 +175,10 @@ def test_text_import_names_the_bad_line(itcm_map, tmp_path):
     not_rotation.write_text(buf.getvalue())
     with pytest.raises(MapFormatError, match=r"scaled\.txt:1: .* not a rotation"):
         import_text(not_rotation, itcm_map.grid)
+    high = tmp_path / "high.txt"
+    high.write_text("\n".join([*lines[:3], "7.0 " + lines[3].split(maxsplit=1)[1]]) + "\n")
+    with pytest.raises(MapFormatError, match=r"high\.txt:4: score 7\.0 is outside \[0, 1\]"):
+        import_text(high, itcm_map.grid)
 
 
 @pytest.mark.filterwarnings("ignore:Gimbal lock")
