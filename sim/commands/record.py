@@ -8,24 +8,25 @@ from pathlib import Path
 
 from itcm.commands.flags import natural_int, positive_float, positive_int
 from itcm.scenario import table
-from itcm.settings import from_dict
+from itcm.settings import from_dict, load_toml
 from sim.commands.scene import scene_settings
 from sim.recorder import RecordSettings, record
 
 
 def record_settings(scenario: str | None, **overrides: object) -> RecordSettings:
     """`[record]` table of a scenario (or the defaults), with command-line overrides."""
-    record = {} if scenario is None else table(scenario, "record")
-    sweep = {} if scenario is None else table(scenario, "record.sweep")
+    data = {} if scenario is None else load_toml(scenario)
+    values = table(scenario or "defaults", "record", data)
+    sweep = table(scenario or "defaults", "record.sweep", data)
     for key in ("seed", "strategy"):
         if overrides.get(key) is not None:
             sweep[key] = overrides.pop(key)
-    record["sweep"] = sweep
+    values["sweep"] = sweep
     if overrides.pop("no_filter", False):
-        master = {} if scenario is None else table(scenario, "record.master")
-        record["master"] = {**master, "filter": False}
-    record.update({k: v for k, v in overrides.items() if v is not None})
-    return from_dict(RecordSettings, record, f"{scenario or 'defaults'} [record]")
+        master = table(scenario or "defaults", "record.master", data)
+        values["master"] = {**master, "filter": False}
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    return from_dict(RecordSettings, values, f"{scenario or 'defaults'} [record]")
 
 
 def _record(args: argparse.Namespace) -> int:
