@@ -403,8 +403,12 @@ def _sqlite_messages(files: list[Path], topic: str) -> tuple[list[bytes], np.nda
     times: list[int] = []
     topics: set[str] = set()
     types: set[str] = set()
+    missing = [str(db) for db in files if not db.is_file()]
+    if missing:
+        raise InvalidRecording(f"not a readable ROS 2 bag: database files {missing} are missing")
     for db in files:
-        with contextlib.closing(sqlite3.connect(f"file:{db}?immutable=1", uri=True)) as con:
+        uri = f"{db.resolve().as_uri()}?mode=ro&immutable=1"  # never creates or locks it
+        with contextlib.closing(sqlite3.connect(uri, uri=True)) as con:
             con.execute("PRAGMA mmap_size = 1073741824")  # read the pages mapped [bytes]
             rows = con.execute("SELECT id, name, type FROM topics").fetchall()
             topics |= {f"{name} ({kind})" for _, name, kind in rows}

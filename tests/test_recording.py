@@ -435,3 +435,13 @@ def test_recording_parts_give_each_file_its_rows(tmp_path: Path) -> None:
     assert rec.parts() == [(str(a), slice(0, 7)), (str(b), slice(7, 12))]
     with pytest.raises(InvalidRecording, match="counts"):
         Recording(rec.names, rec.positions, rec.stamps, rec.sources, (7, 4))
+
+
+def test_a_missing_database_file_is_named_and_not_created(tmp_path: Path) -> None:
+    path = _bag(tmp_path / "run", *_random(27, 5))
+    (path / "run.db3").unlink()
+    with pytest.raises(
+        InvalidRecording, match=r"run: not a readable ROS 2 bag: .*run\.db3'\] are missing"
+    ):
+        load_recording([path])
+    assert sorted(p.name for p in path.iterdir()) == ["metadata.yaml"]
