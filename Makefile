@@ -14,7 +14,7 @@ $(BIN)/.installed: pyproject.toml
 install: $(BIN)/.installed
 
 demo: $(BIN)/.installed
-	$(BIN)/itcm demo --out out/demo
+	$(BIN)/itcm demo --out out/demo --overwrite
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest -q

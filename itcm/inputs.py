@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from itcm.errors import InvalidRecording
+from itcm.outputs import partial_path
 from itcm.partial import is_partial, readable_bags
 from itcm.recording import Recording, expand_paths, load_recording
 
@@ -42,6 +43,12 @@ def recording_paths(paths: Sequence[str | Path]) -> list[Path]:
     found: dict[str, Path] = {}
     out = []
     for given in map(Path, paths):
+        if not os.path.lexists(given) and partial_path(given).is_dir():
+            raise InvalidRecording(
+                f"{given}: not found, but the partial recording {partial_path(given)} is there "
+                f"(a recording killed before it was closed); read it with "
+                f"`itcm build {partial_path(given)}`"
+            )
         _check_unambiguous(given)
         for p in [given] if is_partial(given) else expand_paths([given]):
             key = os.path.realpath(p)

@@ -40,7 +40,7 @@ from tqdm import tqdm
 from itcm.atomic import replace_path
 from itcm.bags import JOINT_STATES_TOPIC, BagWriter
 from itcm.errors import InvalidSetting, ItcmError
-from itcm.interrupts import Terminated, raise_signal, signals_raise
+from itcm.interrupts import Terminated, raise_signal, signals_raise, uninterrupted
 from itcm.outputs import RECORDING, claimed, create_partial, write_manifest
 from sim.controller import ControllerSettings
 from sim.master import MasterDevice, MasterSettings
@@ -232,8 +232,9 @@ def _finish(partial: Path, out: Path, paths: list[Path]) -> None:
     if any(partial.glob("*.partial")):
         raise ItcmError(f"{partial}: a shard was not closed; what it committed stays there")
     if any(p.is_dir() for p in paths):
-        write_manifest(partial, "record")
-        replace_path(partial, out)
+        with uninterrupted():  # a second Ctrl-C waits until the recording is in place
+            write_manifest(partial, "record")
+            replace_path(partial, out)
 
 
 def _run_workers(

@@ -139,6 +139,8 @@ def test_sigkill_leaves_all_but_the_last_seconds_readable(tmp_path):
     partial = tmp_path / "killed.partial"
     assert not out.exists() and partial.is_dir()
     before = {p: p.read_bytes() for p in partial.rglob("*") if p.is_file()}
+    hint = _build(str(out), "--out", str(tmp_path / "map.npz"))
+    assert hint.returncode == 2 and f"itcm build {partial}" in hint.stderr
     built = _build(str(partial), "--out", str(tmp_path / "map.npz"))
     assert built.returncode == 0, built.stderr
     assert "warning" in built.stderr and "partial recording" in built.stderr
@@ -169,6 +171,8 @@ def test_workers_die_with_their_parent(tmp_path):
     shards = sorted((tmp_path / "sharded.partial").iterdir())
     assert [s.name for s in shards] == ["shard_000", "shard_001"]  # each closed its bag
     assert all((s / "metadata.yaml").is_file() for s in shards)
+    built = _build(str(tmp_path / "sharded.partial"), "--out", str(tmp_path / "map.npz"))
+    assert built.returncode == 0 and "2 bag(s)" in built.stderr, built.stderr
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])

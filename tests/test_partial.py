@@ -1,0 +1,50 @@
+"""Partial recordings: what a killed recording left is read as far as it was committed,
+and the partial folder itself is only read."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from itcm.bags import BagWriter
+from itcm.errors import InvalidRecording
+from itcm.partial import is_partial, readable_bags
+from itcm.recording import load_recording
+
+NAMES = ["torso_lift_joint", *(f"arm_{i}_joint" for i in range(1, 8))]
+DT_NS = 20_000_000  # 50 Hz
+
+
+def _snapshot(folder):
+    return {p: p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_a_sharded_partial_reads_closed_and_cut_shards(tmp_path):
+    partial = tmp_path / "rec.partial"
+    partial.mkdir()
+    q = np.linspace(0.0, 0.3, 250)[:, None] * np.ones(len(NAMES))
+    with BagWriter(partial / "shard_000", NAMES) as bag:  # closed: 100 samples
+        for k in range(100):
+            bag.write_joint_state((k + 1) * DT_NS, q[k])
+    cut = BagWriter(partial / "shard_001", NAMES, chunk_s=1.0)  # still open, as if killed
+    for k in range(100, 250):  # 3 s: two chunks of 50 committed, the third not
+        cut.write_joint_state((k + 1) * DT_NS, q[k])
+    before = _snapshot(partial)
+    bags = readable_bags(partial, tmp_path / "scratch")
+    assert [orig.relative_to(partial).as_posix() for _, orig in bags] == [
+        "shard_000",
+        "shard_001.partial/shard_001",
+    ]
+    assert bags[0][0] == bags[0][1]  # a closed shard is read where it is
+    rec = load_recording([copy for copy, _ in bags])
+    assert len(rec) == 100 + 100
+    np.testing.assert_array_equal(rec.positions, q[:200])
+    assert _snapshot(partial) == before
+    cut.close()
+    assert is_partial(partial / "shard_001") and not is_partial(tmp_path / "rec")
+
+
+def test_a_partial_without_bags_is_an_error(tmp_path):
+    (tmp_path / "x.partial").mkdir()
+    with pytest.raises(InvalidRecording, match=r"x\.partial: a partial recording without"):
+        readable_bags(tmp_path / "x.partial", tmp_path / "scratch")
