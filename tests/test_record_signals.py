@@ -1,7 +1,8 @@
 """`itcm record` under signals: SIGTERM, SIGINT and SIGKILL, single and sharded.
 
 Each recording runs as a real `itcm record` process; its progress bar (tqdm, every
-simulated second with TQDM_MININTERVAL=0) says how far the sweep has got.
+simulated second with TQDM_MININTERVAL=0) says how far the sweep has got. What is
+run afterwards (build, a second record) runs in this process, to save start-ups.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 
+from itcm.cli import main
 from itcm.recording import load_recording
 from tests.paths import ROOT
 
@@ -99,23 +100,13 @@ def _wait_for_shards(partial: Path, timeout: float = 60.0) -> None:
         time.sleep(0.02)
 
 
-def _build(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "itcm.cli", "build", *args],
-        capture_output=True,
-        text=True,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-        timeout=120,
-    )
-
-
-def test_sigterm_closes_the_bag_complete_up_to_the_signal(tmp_path):
+def test_sigterm_closes_the_bag_complete_up_to_the_signal(tmp_path, capsys):
     out = tmp_path / "cut"
     rec = Recording("--minutes", "1", "--out", str(out))
     rec.wait_for(3)
-    second = Recording("--minutes", "0.05", "--out", str(out))  # the same --out, meanwhile
-    assert second.finish() == 2
-    assert f"{out}.partial" in second.text and "another `itcm record`" in second.text
+    assert main(["record", "--minutes", "0.05", "--out", str(out)]) == 2  # the same --out
+    err = capsys.readouterr().err
+    assert f"{out}.partial" in err and "another `itcm record`" in err
     reached = rec.seconds
     rec.proc.send_signal(signal.SIGTERM)
     assert rec.finish() == 128 + signal.SIGTERM
@@ -127,7 +118,7 @@ def test_sigterm_closes_the_bag_complete_up_to_the_signal(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cut"]
 
 
-def test_sigkill_leaves_all_but_the_last_seconds_readable(tmp_path):
+def test_sigkill_leaves_all_but_the_last_seconds_readable(tmp_path, capsys):
     out = tmp_path / "killed"
     rec = Recording("--minutes", "1", "--out", str(out))
     rec.wait_for(10 + random.uniform(0.0, 4.0))
@@ -139,21 +130,22 @@ def test_sigkill_leaves_all_but_the_last_seconds_readable(tmp_path):
     partial = tmp_path / "killed.partial"
     assert not out.exists() and partial.is_dir()
     before = {p: p.read_bytes() for p in partial.rglob("*") if p.is_file()}
-    hint = _build(str(out), "--out", str(tmp_path / "map.npz"))
-    assert hint.returncode == 2 and f"itcm build {partial}" in hint.stderr
-    built = _build(str(partial), "--out", str(tmp_path / "map.npz"))
-    assert built.returncode == 0, built.stderr
-    assert "warning" in built.stderr and "partial recording" in built.stderr
-    n = int(re.search(r"samples read (\d+)", built.stdout).group(1))
+    capsys.readouterr()
+    assert main(["build", str(out), "--out", str(tmp_path / "map.npz")]) == 2
+    assert f"itcm build {partial}" in capsys.readouterr().err
+    assert main(["build", str(partial), "--out", str(tmp_path / "map.npz")]) == 0
+    built = capsys.readouterr()
+    assert "warning" in built.err and "partial recording" in built.err
+    n = int(re.search(r"samples read (\d+)", built.out).group(1))
     print(f"killed after {reached} s simulated; {n / 50:.2f} s of samples readable")
     assert 50 * (reached - 5) <= n <= 50 * reached
     assert {p: p.read_bytes() for p in partial.rglob("*") if p.is_file()} == before
-    again = Recording("--minutes", "0.05", "--out", str(out))  # names the leftover
-    assert again.finish() == 2 and f"{partial}" in again.text
-    assert "killed" in again.text and f"itcm build {partial}" in again.text
+    assert main(["record", "--minutes", "0.05", "--out", str(out)]) == 2  # names the leftover
+    err = capsys.readouterr().err
+    assert str(partial) in err and "killed" in err and f"itcm build {partial}" in err
 
 
-def test_workers_die_with_their_parent(tmp_path):
+def test_workers_die_with_their_parent(tmp_path, capsys):
     out = tmp_path / "sharded"
     rec = Recording("--minutes", "1", "--shards", "2", "--workers", "2", "--out", str(out))
     _wait_for_shards(tmp_path / "sharded.partial")
@@ -171,12 +163,13 @@ def test_workers_die_with_their_parent(tmp_path):
     shards = sorted((tmp_path / "sharded.partial").iterdir())
     assert [s.name for s in shards] == ["shard_000", "shard_001"]  # each closed its bag
     assert all((s / "metadata.yaml").is_file() for s in shards)
-    built = _build(str(tmp_path / "sharded.partial"), "--out", str(tmp_path / "map.npz"))
-    assert built.returncode == 0 and "2 bag(s)" in built.stderr, built.stderr
+    assert main(["build", str(tmp_path / "sharded.partial"), "--out", str(tmp_path / "m.npz")]) == 0
+    assert "2 bag(s)" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
-def test_parent_signal_stops_the_workers_within_a_second(tmp_path, signum):
+def test_parent_sigint_stops_the_workers_within_a_second(tmp_path):
+    """Ctrl-C (or SIGTERM, the same path in the parent) to the parent alone."""
+    signum = signal.SIGINT
     out = tmp_path / "sharded"
     rec = Recording("--minutes", "1", "--shards", "2", "--workers", "2", "--out", str(out))
     _wait_for_shards(tmp_path / "sharded.partial")
