@@ -235,11 +235,14 @@ def _finish(partial: Path, out: Path, paths: list[Path]) -> None:
         with uninterrupted():  # a second Ctrl-C waits until the recording is in place
             write_manifest(partial, "record")
             replace_path(partial, out)
+    elif not any(partial.iterdir()):  # stopped before any shard began: nothing to keep
+        partial.rmdir()
 
 
 def _run_workers(
     scene: SceneSettings, settings: RecordSettings, paths: list[Path], bar: tqdm
 ) -> list[ShardResult]:
+    """Each shard's bag at its path, by worker processes; an interrupt stops them all."""
     workers = settings.workers or os.cpu_count() or 1
     ctx = mp.get_context("spawn")
     # One shard per core: keep each worker's BLAS to one thread (inherited at spawn).
