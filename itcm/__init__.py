@@ -15,6 +15,7 @@ from itcm.errors import (
     ItcmError,
     MapFormatError,
     NoFeasibleBase,
+    OutputExists,
     UnknownName,
 )
 from itcm.grid import Grid
@@ -39,6 +40,7 @@ __all__ = [
     "MapFormatError",
     "MapMeta",
     "NoFeasibleBase",
+    "OutputExists",
     "Recording",
     "RobotSettings",
     "Task",

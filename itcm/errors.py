@@ -33,3 +33,7 @@ class GridMismatch(ItcmError, ValueError):
 
 class NoFeasibleBase(ItcmError):
     """A task whose per-position maps do not overlap: no base pose can do it."""
+
+
+class OutputExists(ItcmError):
+    """An output path holds something that the command may not replace (`itcm.outputs`)."""

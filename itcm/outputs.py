@@ -25,16 +25,12 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from itcm.errors import InvalidSetting, ItcmError
+from itcm.errors import InvalidSetting, ItcmError, OutputExists
 
 MANIFEST = "itcm-output.json"  # marks an output folder: {"command": NAME}
 PARTIAL_SUFFIX = ".partial"  # a recording still being written (or cut short) at OUT.partial
 
 _PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-
-
-class OutputExists(ItcmError):
-    """An output path holds something that this command may not replace."""
 
 
 @dataclass(frozen=True)
