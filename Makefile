@@ -22,5 +22,6 @@ test: $(BIN)/.installed
 lint: $(BIN)/.installed
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
 
+# Every benchmark runs; `make bench` fails if any missed its target.
 bench: $(BIN)/.installed
-	for f in benchmarks/*.py; do $(BIN)/python $$f || exit 1; done
+	status=0; for f in benchmarks/bench_*.py; do $(BIN)/python $$f || status=1; done; exit $$status

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from targets import check, finish
 
 from itcm.builder import BuildSettings, build_map
 from itcm.mapfile import save_map
@@ -28,6 +29,7 @@ from itcm.robot import TCP_FRAME, TiagoKinematics
 N_SAMPLES = 160_000
 LIFT = 0.05  # m, fixed as in the thesis; about 4 % of uniform samples reach 0.41 m
 SEED = 20180101
+TARGET_S = 5.0  # build time [s] of N_SAMPLES on one core (README)
 
 
 def samples_in_band(kin: TiagoKinematics, rng: np.random.Generator, settings: BuildSettings):
@@ -44,7 +46,8 @@ def samples_in_band(kin: TiagoKinematics, rng: np.random.Generator, settings: Bu
     return np.concatenate(kept)[:N_SAMPLES]
 
 
-def run(name: str, q: np.ndarray, kin: TiagoKinematics, settings: BuildSettings) -> None:
+def run(name: str, q: np.ndarray, kin: TiagoKinematics, settings: BuildSettings) -> float:
+    """Build `q` once (after a warm-up); prints the figures and returns the time [s]."""
     build_map(q[:1000], LIFT, kin, settings)  # warm-up: imports, caches
     start = time.perf_counter()
     m = build_map(q, LIFT, kin, settings)
@@ -61,14 +64,20 @@ def run(name: str, q: np.ndarray, kin: TiagoKinematics, settings: BuildSettings)
         f"x {err[0]:.1f} mm, y {err[1]:.1f} mm, z {err[2]:.1f} mm, "
         f"rotation {np.degrees(m.meta.centre_angle):.1f}°"
     )
+    return seconds
 
 
 def main() -> None:
     kin = TiagoKinematics()
     settings = BuildSettings()
     rng = np.random.default_rng(SEED)
-    run("uniform", rng.uniform(kin.arm_lower, kin.arm_upper, (N_SAMPLES, 7)), kin, settings)
-    run("at height", samples_in_band(kin, rng, settings), kin, settings)
+    uniform = run(
+        "uniform", rng.uniform(kin.arm_lower, kin.arm_upper, (N_SAMPLES, 7)), kin, settings
+    )
+    at_height = run("at height", samples_in_band(kin, rng, settings), kin, settings)
+    check(f"build of {N_SAMPLES:,} uniform samples", uniform, TARGET_S, "s", at_most=True)
+    check(f"build of {N_SAMPLES:,} samples at height", at_height, TARGET_S, "s", at_most=True)
+    finish()
 
 
 if __name__ == "__main__":

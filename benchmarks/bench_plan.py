@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from targets import check, finish
 
 from itcm.grid import Grid
 from itcm.map import ItcmMap, MapMeta
@@ -26,6 +27,7 @@ from itcm.task import Task, TaskSettings, make_task, task_from_targets
 
 GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)
 LIFT = 0.15
+TARGET_MS = 10.0  # TS-ITCM of the paper's task [ms], median (README)
 
 
 def synthetic_map(layers: int = 1, seed: int = 0) -> ItcmMap:
@@ -94,8 +96,9 @@ def main() -> None:
     print(f"synthetic ITCM: {len(itcm)} cells ({level} level)")
     print(
         f"paper's task ({paper.n_poses} TCP poses): TS-ITCM {len(tm)} cells, "
-        f"merge median {t_paper:.2f} ms over 100 runs (target < 10 ms)"
+        f"merge median {t_paper:.2f} ms over 100 runs"
     )
+    check("TS-ITCM of the paper's task (median)", t_paper, TARGET_MS, "ms", at_most=True)
     b = tm.best
     print(
         f"  best base pose (task frame): x {b.x:+.2f} m, y {b.y:+.2f} m, "
@@ -122,6 +125,7 @@ def main() -> None:
             f"{len(m):>8} {t:>8.2f} {1e3 * t / len(m):>8.3f} {t / base_t:>11.2f} "
             f"{len(m) / base_n:>11.2f}"
         )
+    finish()
 
 
 if __name__ == "__main__":

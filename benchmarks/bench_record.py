@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from targets import check, finish
 
 from itcm.builder import build_map
 from itcm.recording import load_recording
@@ -30,6 +31,8 @@ from sim.recorder import RecordSettings, record
 from sim.scene import SceneSettings
 
 SCENE = SceneSettings()
+TARGET_RTF = 30.0  # real-time factor of 1 process, /joint_states only (README)
+TARGET_SWEEP_S = 120.0  # the thesis' 53 min 17 s of sweep on all cores [s] (README)
 
 
 def real_time_factor(settings: RecordSettings, out: Path) -> float:
@@ -58,14 +61,21 @@ def main() -> None:
         print(f"real-time factor, 1 process, /joint_states only:     {quiet:5.1f}x")
         print(f"real-time factor, {cores} processes (all cores):         {many:5.1f}x")
         print(f"  53 min 17 s of sweep take {53.283 * 60 / many / 60:.1f} min on {cores} cores")
+        check(
+            "real-time factor, 1 process, /joint_states only", quiet, TARGET_RTF, "x", at_most=False
+        )
         if args.skip_coverage:
+            finish()
             return
         sweep = dataclasses.replace(
             base, minutes=args.coverage_minutes, shards=cores, master_log=False
         )
         start = time.perf_counter()
         record(SCENE, sweep, tmp / "sweep", show_progress=True)
-        print(f"recorded {args.coverage_minutes:.1f} min in {time.perf_counter() - start:.0f} s")
+        seconds = time.perf_counter() - start
+        print(f"recorded {args.coverage_minutes:.1f} min in {seconds:.0f} s")
+        if args.coverage_minutes == parser.get_default("coverage_minutes"):
+            check(f"the thesis' sweep on {cores} cores", seconds, TARGET_SWEEP_S, "s", at_most=True)
         rec = load_recording([tmp / "sweep"])
         kin = TiagoKinematics()
         t_min = (rec.stamps - rec.stamps[0]) / 60e9
@@ -75,6 +85,7 @@ def main() -> None:
             m = build_map(rec.arm()[keep], rec.lift()[keep], kin)
             level = int(np.sum((m.cells[:, 3] == 0) & (m.cells[:, 4] == 0)))
             print(f"{minutes:7d}  {keep.sum():7d}  {len(m):6d}  {level:11d}")
+    finish()
 
 
 if __name__ == "__main__":
