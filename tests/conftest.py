@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import os
-
 import pytest
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import sim.gl  # noqa: F401  (picks MUJOCO_GL, EGL then OSMesa, before a test imports mujoco)
 
 
 @pytest.fixture(scope="session")

@@ -53,7 +53,8 @@ def add_scene_command(sub: argparse._SubParsersAction) -> None:
         "scene",
         help="render the scene: head-camera PNG, overview PNG, compiled MJCF",
         description="Build the MuJoCo scene (TIAGo, gripper, table, cup, lamp) from a "
-        "scenario's [scene] settings and render it offscreen (set MUJOCO_GL=egl).",
+        "scenario's [scene] settings and render it offscreen (EGL, else OSMesa, unless "
+        "MUJOCO_GL is set).",
     )
     p.add_argument("scenario", nargs="?", help="scenario TOML file (default: built-in)")
     p.add_argument("--out", default="out/scene", help="output folder (default: out/scene)")
