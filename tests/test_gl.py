@@ -27,11 +27,17 @@ def _itcm_scene(tmp_path, prelude: str = "") -> subprocess.CompletedProcess:
     )
 
 
+NOTES = b"the user's own file\n"
+
+
 def test_scene_renders_without_mujoco_gl_set(tmp_path):
+    """Case 7 of issue 7: `itcm scene` with MUJOCO_GL unset renders (it crashed)."""
+    (tmp_path / "notes.txt").write_bytes(NOTES)
     done = _itcm_scene(tmp_path)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "scene" / "head_camera.png").stat().st_size > 10_000
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene"]  # no MUJOCO_LOG.TXT
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "scene"]  # no log
+    assert (tmp_path / "notes.txt").read_bytes() == NOTES
 
 
 def test_no_working_backend_is_a_clear_error(tmp_path):
@@ -45,6 +51,7 @@ def cdll(name, *args, **kwargs):
     return real(name, *args, **kwargs)
 ctypes.CDLL = cdll
 """
+    (tmp_path / "notes.txt").write_bytes(NOTES)
     done = _itcm_scene(tmp_path, hide)
     assert done.returncode == 2, done.stderr
     err = done.stderr
@@ -52,7 +59,8 @@ ctypes.CDLL = cdll
     assert "libEGL.so.1: hidden by the test" in err and "OSMesa: none of" in err
     assert "no display for GLFW" in err and "MUJOCO_GL" in err
     assert "Traceback" not in err and "GLFWError" not in err
-    assert not (tmp_path / "scene" / "head_camera.png").exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["notes.txt"]  # nothing written
+    assert (tmp_path / "notes.txt").read_bytes() == NOTES
 
 
 def test_a_set_mujoco_gl_is_kept(monkeypatch):
