@@ -17,6 +17,7 @@ import shutil
 import subprocess
 import sys
 import sysconfig
+import zipfile
 from pathlib import Path
 
 import imageio.v3 as iio
@@ -60,6 +61,12 @@ def test_wheel_in_a_fresh_venv_renders_the_scene_from_another_folder(tmp_path):
         sys.executable, "-m", "pip", "wheel", source, "--no-deps", "-q", "-w", wheels, cwd=tmp_path
     )
     (wheel,) = wheels.glob("itcm_testbed-*.whl")
+    with zipfile.ZipFile(wheel) as archive:
+        names = set(archive.namelist())
+        (metadata,) = (n for n in names if n.endswith(".dist-info/METADATA"))
+        assert "License-Expression: Apache-2.0" in archive.read(metadata).decode()
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
+    assert {"sim/assets/gripper.xml", "itcm/scenarios/pick_and_place.toml"} <= names
     _run(sys.executable, "-m", "venv", "--without-pip", venv, cwd=tmp_path)
     python = venv / "bin" / "python"
     pip = (sys.executable, "-m", "pip", "--python", python)
