@@ -2,7 +2,6 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-export MUJOCO_GL ?= egl
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,7 +13,7 @@ $(BIN)/.installed: pyproject.toml
 install: $(BIN)/.installed
 
 demo: $(BIN)/.installed
-	$(BIN)/itcm demo --out out/demo
+	$(BIN)/itcm demo --out out/demo --overwrite
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest -q
@@ -22,5 +21,6 @@ test: $(BIN)/.installed
 lint: $(BIN)/.installed
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
 
+# Every benchmark runs; `make bench` fails if any missed its target.
 bench: $(BIN)/.installed
-	for f in benchmarks/*.py; do $(BIN)/python $$f || exit 1; done
+	status=0; for f in benchmarks/bench_*.py; do $(BIN)/python $$f || status=1; done; exit $$status

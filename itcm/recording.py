@@ -11,8 +11,15 @@
 and returns one `Recording`: a (N, J) table of joint positions [rad or m] with a
 column per joint name and a time stamp per row. A sample's time is its message's
 `header.stamp`, or the bag's log time when the header stamp is zero (publishers that
-leave the header empty). Files that cannot be read, lack the topic or the arm joints,
-hold non-finite values or no samples raise `InvalidRecording` naming the file.
+leave the header empty). Files that cannot be read, lack the topic or the arm and
+lift joints, hold non-finite values or no samples raise `InvalidRecording` naming the
+file. A robot that names its joints otherwise (a TIAGo++: `arm_left_1_joint` …) is
+read through a `JointNames` map, a scenario's `[robot.joints]` table.
+
+Only the messages of the joint-state topic are read, in bulk: from sqlite3 storage the
+rows of that topic alone, and the messages decoded with numpy rather than one by one
+(see `_sqlite_messages` and `_decode`); ROS 1, mcap and compressed bags are read
+through rosbags.
 """
 
 from __future__ import annotations
@@ -258,7 +265,7 @@ class _Layout(NamedTuple):
     """Where a serialised JointState keeps its fields (byte offsets into the message)."""
 
     names: tuple[str, ...]
-    fixed: np.ndarray  # indices of the bytes every message of this layout shares
+    fixed: tuple[slice, ...]  # the bytes every message of this layout shares
     positions: int  # offset of the first position
     count: int  # number of positions
     order: str  # numpy byte order of the message: "<" or ">"
@@ -300,7 +307,7 @@ def _layout(raw: bytes, ros1: bool) -> _Layout:
     first = aligned(pos, 8)
     if first + 8 * n_positions > len(raw):
         raise InvalidRecording(f"a message of {len(raw)} bytes ends inside its positions")
-    shared = np.r_[12:pos] if ros1 else np.r_[0:4, 12:pos]  # all but seq and stamp
+    shared = (slice(12, pos),) if ros1 else (slice(0, 4), slice(12, pos))  # not seq, stamp
     return _Layout(tuple(names), shared, first, n_positions, order)
 
 
@@ -330,30 +337,30 @@ def _decode(
     for length in np.unique(lengths):
         rows = np.flatnonzero(lengths == length)
         data = np.frombuffer(b"".join([raws[i] for i in rows]), np.uint8).reshape(-1, length)
-        todo = np.arange(len(rows))
-        while todo.size:
+        while rows.size:  # data: the messages of `rows` not decoded yet
             try:
-                layout = _layout(bytes(data[todo[0]]), ros1)
+                layout = _layout(bytes(data[0]), ros1)
             except (struct.error, UnicodeDecodeError, InvalidRecording) as err:
-                raise InvalidRecording(f"message {int(rows[todo[0]])} is damaged: {err}") from err
-            shared = data[np.ix_(todo, layout.fixed)]
-            same = (shared == shared[0]).all(axis=1)
-            group, todo = todo[same], todo[~same]
+                raise InvalidRecording(f"message {int(rows[0])} is damaged: {err}") from err
+            same = np.ones(len(rows), dtype=bool)
+            for part in layout.fixed:
+                same &= (data[:, part] == data[0, part]).all(axis=1)
+            group = data if same.all() else data[same]
             key = layout_ids.setdefault(layout.names, len(layout_ids))
             if len(layout.names) != layout.count:
-                i = int(rows[group[0]])
                 raise InvalidRecording(
-                    f"message {i} has {len(layout.names)} joint names but {layout.count} positions"
+                    f"message {int(rows[0])} has {len(layout.names)} joint names "
+                    f"but {layout.count} positions"
                 )
-            head = data[group, 4:12].copy()
+            head = group[:, 4:12].copy()
             sec = head[:, :4].view(layout.order + ("u4" if ros1 else "i4"))[:, 0]
             nanosec = head[:, 4:].view(layout.order + "u4")[:, 0]
             end = layout.positions + 8 * layout.count
-            block = data[group, layout.positions : end].copy().view(layout.order + "f8")
-            out = rows[group]
+            block = group[:, layout.positions : end].copy().view(layout.order + "f8")
+            out, rows, data = rows[same], rows[~same], data[~same]
             keys[out] = key
             stamps[out] = sec.astype(np.int64) * _NS_PER_S + nanosec.astype(np.int64)
-            offsets[out] = used + np.arange(len(group)) * layout.count
+            offsets[out] = used + np.arange(len(out)) * layout.count
             used += block.size
             blocks.append(block.ravel())
     flat = np.concatenate(blocks).astype(np.float64) if blocks else np.zeros(0)
@@ -396,8 +403,12 @@ def _sqlite_messages(files: list[Path], topic: str) -> tuple[list[bytes], np.nda
     times: list[int] = []
     topics: set[str] = set()
     types: set[str] = set()
+    missing = [str(db) for db in files if not db.is_file()]
+    if missing:
+        raise InvalidRecording(f"not a readable ROS 2 bag: database files {missing} are missing")
     for db in files:
-        with contextlib.closing(sqlite3.connect(f"file:{db}?immutable=1", uri=True)) as con:
+        uri = f"{db.resolve().as_uri()}?mode=ro&immutable=1"  # never creates or locks it
+        with contextlib.closing(sqlite3.connect(uri, uri=True)) as con:
             con.execute("PRAGMA mmap_size = 1073741824")  # read the pages mapped [bytes]
             rows = con.execute("SELECT id, name, type FROM topics").fetchall()
             topics |= {f"{name} ({kind})" for _, name, kind in rows}
