@@ -1,0 +1,192 @@
+"""Metrics on analytic signals, the published SPARC/LDLJ example, and a bag end to end."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from itcm.bags import BagWriter
+from itcm.errors import InvalidRecording, InvalidSetting
+from itcm.metrics import (
+    MasterSignals,
+    MetricSettings,
+    bag_metrics,
+    cumulative_steering_angle,
+    cumulative_steering_translation,
+    filter_resample,
+    ldlj,
+    read_master,
+    sparc,
+    speed_profile,
+    trial_metrics,
+)
+from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME
+
+RATE = 1000.0  # the master's rate [Hz]
+T0_NS = 1_700_000_000_000_000_000
+
+
+def _master(t: np.ndarray, p: np.ndarray, rpy: np.ndarray | None = None) -> MasterSignals:
+    n = t.shape[0]
+    return MasterSignals(
+        t=t,
+        position=p,
+        rpy=np.zeros((n, 3)) if rpy is None else rpy,
+        coupled=np.ones(n, bool),
+        gripper=np.zeros(n, bool),
+        t0_ns=0,
+    )
+
+
+def _filtered(master: MasterSignals) -> np.ndarray:
+    s = MetricSettings()
+    return filter_resample(master.t, np.column_stack([master.position, master.rpy]), s)
+
+
+def test_a_pen_once_round_a_circle_gives_cst_two_pi_r():
+    """A minimum-jerk angle profile from 0 to 2π over 4 s at 1 kHz, radius 0.05 m."""
+    r, duration = 0.05, 4.0
+    t = np.arange(0, duration + 1e-9, 1 / RATE)
+    tau = t / duration
+    phi = 2 * math.pi * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
+    p = np.column_stack([r * np.cos(phi), r * np.sin(phi), np.full_like(t, 0.1)])
+    x = _filtered(_master(t, p))
+    assert x.shape == (201, 6)  # 4 s at 50 Hz, both ends included
+    assert cumulative_steering_translation(x[:, :3]) == pytest.approx(2 * math.pi * r, rel=1e-3)
+
+
+def test_a_yaw_swing_gives_csa_two_a_n():
+    """yaw(t) = a·(1 − cos(2π t / T)) / 2: each period goes 0 → a → 0 once.
+
+    Amplitude a = the swing's peak-to-trough excursion; n = the number of periods
+    (back and forth); the angle travelled is a out and a back per period: 2an.
+    """
+    a, n, period = 0.6, 5, 1.2
+    t = np.arange(0, n * period + 1e-9, 1 / RATE)
+    yaw = a * (1 - np.cos(2 * math.pi * t / period)) / 2
+    rpy = np.column_stack([np.zeros_like(t), np.zeros_like(t), yaw])
+    q = Rotation.from_euler("xyz", rpy).as_quat()  # as a bag would hold it
+    rpy_back = np.unwrap(Rotation.from_quat(q).as_euler("xyz"), axis=0)
+    x = _filtered(_master(t, np.zeros((t.size, 3)), rpy_back))
+    assert cumulative_steering_angle(x[:, 3:]) == pytest.approx(2 * a * n, rel=1e-3)
+
+
+def test_csa_takes_absolute_values_not_the_net_change():
+    rpy = np.array([[0, 0, 0], [0.1, -0.2, 0.3], [0, 0, 0]])
+    assert cumulative_steering_angle(rpy) == pytest.approx(1.2)
+
+
+def test_sparc_and_ldlj_equal_the_reference_implementations_published_example():
+    """siva82kb/smoothness (Balasubramanian's reference implementation), smoothness.py,
+    the docstring examples of `spectral_arclength` and `log_dimensionless_jerk`:
+    t = arange(−1, 1, 0.01), speed = exp(−5t²), fs = 100 Hz → SPARC −1.41403126171,
+    LDLJ −5.81635741476."""
+    t = np.arange(-1, 1, 0.01)
+    v = np.exp(-5 * t**2)
+    assert sparc(v, 100.0) == pytest.approx(-1.41403126171, abs=1e-4)
+    assert ldlj(v, 100.0) == pytest.approx(-5.81635741476, abs=1e-4)
+
+
+def test_sparc_is_scale_free_and_a_minimum_jerk_profile_is_near_its_smooth_bound():
+    t = np.arange(0, 1.0, 0.01)
+    v = 30 * t**2 * (1 - t) ** 2  # minimum-jerk speed profile over D = 1 s
+    assert sparc(v, 100.0) == pytest.approx(sparc(7.0 * v, 100.0), abs=1e-12)
+    assert -1.8 < sparc(v, 100.0) < -1.4  # a single smooth bump
+
+
+def test_tremor_gives_a_more_negative_sparc_and_ldlj():
+    """A 2 s, 0.2 m minimum-jerk reach, then the same with a 4 Hz, 2 mm tremor along it
+    (physiological tremor lies at 4–12 Hz; SPARC's band ends at 10 Hz)."""
+    duration = 2.0
+    t = np.arange(0, duration + 1e-9, 1 / RATE)
+    tau = t / duration
+    s = 0.2 * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
+    smooth = np.column_stack([s, np.zeros_like(t), np.zeros_like(t)])
+    shaky = smooth + 0.002 * np.column_stack(
+        [np.sin(2 * math.pi * 4 * t), np.zeros_like(t), np.zeros_like(t)]
+    )
+    v_smooth = speed_profile(_filtered(_master(t, smooth))[:, :3], 50.0)
+    v_shaky = speed_profile(_filtered(_master(t, shaky))[:, :3], 50.0)
+    assert sparc(v_shaky, 50.0) < sparc(v_smooth, 50.0) - 0.5
+    assert ldlj(v_shaky, 50.0) < ldlj(v_smooth, 50.0)
+
+
+def test_the_filter_is_zero_phase_and_removes_what_is_above_its_cut_off():
+    t = np.arange(0, 4 + 1e-9, 1 / RATE)
+    slow, fast = np.sin(2 * math.pi * 1.0 * t), 0.5 * np.sin(2 * math.pi * 200.0 * t)
+    out = filter_resample(t, (slow + fast)[:, None], MetricSettings())[:, 0]
+    t50 = np.arange(out.size) / 50.0
+    inner = slice(10, -10)  # away from the ends' padding
+    assert np.abs(out - np.sin(2 * math.pi * t50))[inner].max() < 2e-3  # no lag, no 200 Hz
+
+
+def test_sparc_refuses_a_pen_at_rest():
+    with pytest.raises(InvalidSetting, match="non-zero"):
+        sparc(np.zeros(50), 50.0)
+
+
+def _trial_bag(path, kin, seconds: float = 8.0) -> np.ndarray:
+    """A trial: coupled from 0.5 s, gripper held 1.5–3.0 s, the pen round a circle;
+    the arm still and the lift rising 0.1 m/s from 3.5 s, so the TCP is 0.30 m above
+    its start (the place position returned) at 6.5 s."""
+    t = np.arange(0, seconds, 1 / RATE)
+    stamps = T0_NS + np.round(t * 1e9).astype(np.int64)
+    T = np.tile(np.eye(4), (t.size, 1, 1))
+    phi = 2 * math.pi * t / seconds
+    T[:, 0, 3], T[:, 1, 3] = 0.05 * np.cos(phi), 0.05 * np.sin(phi)
+    T[:, :3, :3] = Rotation.from_euler("z", 0.3 * np.sin(phi)[:, None]).as_matrix()
+    coupled, gripper = t >= 0.5, (t >= 1.5) & (t < 3.0)
+    q_arm = np.array([0.2, -1.34, -0.2, 1.94, -1.57, 1.37, 0.0])
+    with BagWriter(path, (LIFT_JOINT, *ARM_JOINTS)) as bag:
+        bag.write_master_many(stamps, T, coupled, gripper)
+        for k in range(0, t.size, 20):  # joint states at 50 Hz
+            lift = min(max(0.0, 0.1 * (t[k] - 3.5)), 0.35)
+            bag.write_joint_state(int(stamps[k]), np.array([lift, *q_arm]))
+    return kin.fk(TCP_FRAME, q_arm, 0.0)[:3, 3]
+
+
+def test_a_trial_bag_gives_its_tct_segments_and_gripper_actions(tmp_path, kin):
+    place = _trial_bag(tmp_path / "trial", kin)
+    m = bag_metrics(tmp_path / "trial", place, kinematics=kin)
+    assert m.failure == ""
+    assert m.tct == pytest.approx(6.0, abs=1e-6)
+    assert m.approach_s == pytest.approx(1.0, abs=1e-6)
+    assert m.transfer_s == pytest.approx(1.5, abs=1e-6)
+    assert m.retreat_s == pytest.approx(3.5, abs=1e-6)
+    assert m.approach_s + m.transfer_s + m.retreat_s == pytest.approx(m.tct)
+    assert m.gripper_actions == 2
+    # 6 s of the 8 s circle of radius 0.05 m; yaw 0.3·sin(φ), φ from 22.5° up to its
+    # peak at 90°, down to its trough at 270°, up again to 292.5°
+    assert m.cst == pytest.approx(0.05 * 2 * math.pi * 6 / 8, rel=2e-3)
+    phi0, phi1 = 2 * math.pi * 0.5 / 8, 2 * math.pi * 6.5 / 8
+    expected_csa = 0.3 * ((1 - math.sin(phi0)) + 2 + (1 + math.sin(phi1)))
+    assert m.csa == pytest.approx(expected_csa, rel=2e-3)
+    assert m.sal < 0 and m.ldlj < 0
+
+
+def test_a_bag_without_place_has_no_tct_and_one_without_release_says_so(tmp_path, kin):
+    _trial_bag(tmp_path / "trial", kin)
+    m = bag_metrics(tmp_path / "trial")
+    assert m.tct is None and m.retreat_s is None and m.failure == ""
+    assert m.approach_s == pytest.approx(1.0, abs=1e-6)
+    master = read_master(tmp_path / "trial")
+    held = MasterSignals(**{**master.__dict__, "gripper": master.t >= 1.5})
+    assert trial_metrics(held).failure == "never opened"
+    loose = MasterSignals(**{**master.__dict__, "coupled": np.zeros_like(master.coupled)})
+    assert trial_metrics(loose).failure == "never coupled"
+
+
+def test_bad_bags_are_clear_errors(tmp_path):
+    with pytest.raises(InvalidRecording, match="not found"):
+        read_master(tmp_path / "nothing")
+    with BagWriter(tmp_path / "joints", (LIFT_JOINT, *ARM_JOINTS)) as bag:
+        bag.write_joint_state(T0_NS, np.zeros(8))
+    with pytest.raises(InvalidRecording, match="/master/pose"):
+        read_master(tmp_path / "joints")
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "metadata.yaml").write_text("not: a bag")
+    with pytest.raises(InvalidRecording, match="not a readable bag"):
+        read_master(tmp_path / "junk")
