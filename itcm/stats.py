@@ -147,10 +147,16 @@ def participant_means(
 
 
 def normality(x: np.ndarray) -> Normality:
-    """K-S and Lilliefors normality tests of a sample (N ≥ 4) of participant means."""
+    """K-S and Lilliefors normality tests of a sample (N ≥ 4) of participant means.
+
+    All NaN when the values are all equal (no spread to test; a count such as the
+    gripper actions may be).
+    """
     x = np.asarray(x, float)
-    if x.size < 4 or not np.isfinite(x).all() or x.std(ddof=1) == 0:
-        raise InvalidSetting(f"normality needs ≥ 4 finite, not all equal values, got {x}")
+    if x.size < 4 or not np.isfinite(x).all():
+        raise InvalidSetting(f"normality needs ≥ 4 finite values, got {x}")
+    if np.ptp(x) == 0:
+        return Normality(math.nan, math.nan, math.nan, math.nan)
     ks = stats.kstest(x, "norm", args=(x.mean(), x.std(ddof=1)))
     lf_stat, lf_p = lilliefors(x, dist="norm", pvalmethod="table")
     return Normality(float(ks.statistic), float(ks.pvalue), float(lf_stat), float(lf_p))
@@ -197,6 +203,16 @@ def paired_one_tailed(
 def analyse(trials: pd.DataFrame, metric: str) -> MetricAnalysis:
     """The thesis' analysis of `metric` (see the module docstring)."""
     means = participant_means(trials, metric)
+    if np.ptp(means.to_numpy()) == 0:  # e.g. 2 gripper actions everywhere: nothing to test
+        nan = math.nan
+        flat = {c: Normality(nan, nan, nan, nan) for c in CONDITIONS}
+        untested = [
+            PairedTest(ITCM_HIGH, b, "less", nan, len(means) - 1, nan, nan, nan)
+            for b in (ITCM_LOW, EXPERT)
+        ]
+        df1 = len(CONDITIONS) - 1
+        anova = Anova(nan, df1, df1 * (len(means) - 1), nan)
+        return MetricAnalysis(metric, means, flat, anova, *untested)
     better: Literal["less", "greater"] = "greater" if metric in HIGHER_IS_BETTER else "less"
     worse: Literal["less", "greater"] = "less" if better == "greater" else "greater"
     return MetricAnalysis(

@@ -142,6 +142,9 @@ def test_normality_ks_statistic_is_the_largest_gap_to_the_fitted_normal():
     assert res.ks_statistic == pytest.approx(d, rel=1e-12)
     assert res.lilliefors_statistic == pytest.approx(d, rel=1e-12)  # same D, other table
     assert res.lilliefors_p < res.ks_p  # estimated parameters: K-S's p is too kind
+    assert math.isnan(normality(np.full(6, 2.0)).ks_p)
+    with pytest.raises(InvalidSetting, match="4 finite"):
+        normality(np.array([1.0, 2.0, math.nan, 3.0]))
 
 
 def test_analyse_tests_in_each_metrics_better_direction():
