@@ -16,7 +16,7 @@ def test_help_lists_every_subcommand(capsys):
         main(["--help"])
     assert done.value.code == 0
     out = capsys.readouterr().out
-    for name in ("scene", "record", "build", "export", "plan", "demo"):
+    for name in ("scene", "record", "build", "export", "plan", "metrics", "demo"):
         assert name in out
     sub = build_parser()._subparsers._group_actions[0].choices
     for name, parser in sub.items():

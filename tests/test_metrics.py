@@ -23,10 +23,10 @@ from itcm.metrics import (
     speed_profile,
     trial_metrics,
 )
-from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME
+from itcm.robot import ARM_JOINTS, LIFT_JOINT
+from tests.trial_bags import T0_NS, trial_bag
 
 RATE = 1000.0  # the master's rate [Hz]
-T0_NS = 1_700_000_000_000_000_000
 
 
 def _master(t: np.ndarray, p: np.ndarray, rpy: np.ndarray | None = None) -> MasterSignals:
@@ -128,28 +128,8 @@ def test_sparc_refuses_a_pen_at_rest():
         sparc(np.zeros(50), 50.0)
 
 
-def _trial_bag(path, kin, seconds: float = 8.0) -> np.ndarray:
-    """A trial: coupled from 0.5 s, gripper held 1.5–3.0 s, the pen round a circle;
-    the arm still and the lift rising 0.1 m/s from 3.5 s, so the TCP is 0.30 m above
-    its start (the place position returned) at 6.5 s."""
-    t = np.arange(0, seconds, 1 / RATE)
-    stamps = T0_NS + np.round(t * 1e9).astype(np.int64)
-    T = np.tile(np.eye(4), (t.size, 1, 1))
-    phi = 2 * math.pi * t / seconds
-    T[:, 0, 3], T[:, 1, 3] = 0.05 * np.cos(phi), 0.05 * np.sin(phi)
-    T[:, :3, :3] = Rotation.from_euler("z", 0.3 * np.sin(phi)[:, None]).as_matrix()
-    coupled, gripper = t >= 0.5, (t >= 1.5) & (t < 3.0)
-    q_arm = np.array([0.2, -1.34, -0.2, 1.94, -1.57, 1.37, 0.0])
-    with BagWriter(path, (LIFT_JOINT, *ARM_JOINTS)) as bag:
-        bag.write_master_many(stamps, T, coupled, gripper)
-        for k in range(0, t.size, 20):  # joint states at 50 Hz
-            lift = min(max(0.0, 0.1 * (t[k] - 3.5)), 0.35)
-            bag.write_joint_state(int(stamps[k]), np.array([lift, *q_arm]))
-    return kin.fk(TCP_FRAME, q_arm, 0.0)[:3, 3]
-
-
 def test_a_trial_bag_gives_its_tct_segments_and_gripper_actions(tmp_path, kin):
-    place = _trial_bag(tmp_path / "trial", kin)
+    place = trial_bag(tmp_path / "trial", kin)
     m = bag_metrics(tmp_path / "trial", place, kinematics=kin)
     assert m.failure == ""
     assert m.tct == pytest.approx(6.0, abs=1e-6)
@@ -168,7 +148,7 @@ def test_a_trial_bag_gives_its_tct_segments_and_gripper_actions(tmp_path, kin):
 
 
 def test_a_bag_without_place_has_no_tct_and_one_without_release_says_so(tmp_path, kin):
-    _trial_bag(tmp_path / "trial", kin)
+    trial_bag(tmp_path / "trial", kin)
     m = bag_metrics(tmp_path / "trial")
     assert m.tct is None and m.retreat_s is None and m.failure == ""
     assert m.approach_s == pytest.approx(1.0, abs=1e-6)
