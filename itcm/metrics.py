@@ -152,7 +152,8 @@ def read_master(path: str | Path) -> MasterSignals:
     """`/master/pose` and `/master/buttons` of a ROS 2 bag folder or ROS 1 `.bag` file.
 
     Buttons are matched to each pose by their last value at or before the pose's
-    stamp (zero-order hold), so the two topics may be sampled apart.
+    stamp (zero-order hold; poses before the first button message take its values), so
+    the two topics may be sampled apart.
 
     Raises:
         InvalidRecording: the bag is unreadable, lacks a topic, has fewer than 16
@@ -307,7 +308,8 @@ def sparc(
         rate_hz: sampling rate [Hz].
 
     Raises:
-        InvalidSetting: `speed` is empty, not finite, or zero everywhere.
+        InvalidSetting: `speed` is empty, not finite, or zero everywhere, or its
+            spectrum has nothing above the threshold below the cut-off.
     """
     v = np.asarray(speed, float).ravel()
     if v.size < 2 or not np.isfinite(v).all() or not np.abs(v).max() > 0:
@@ -321,6 +323,11 @@ def sparc(
     band = freq <= cutoff_hz
     freq, magnitude = freq[band], magnitude[band]
     kept = np.flatnonzero(magnitude >= amplitude_threshold)
+    if not kept.size:
+        raise InvalidSetting(
+            f"SPARC: no frequency up to {cutoff_hz} Hz reaches {amplitude_threshold} of the "
+            "spectrum's peak (is this a speed profile?)"
+        )
     freq, magnitude = freq[kept[0] : kept[-1] + 1], magnitude[kept[0] : kept[-1] + 1]
     width = freq[-1] - freq[0]
     return -float(np.hypot(np.diff(freq) / width, np.diff(magnitude)).sum())

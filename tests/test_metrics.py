@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from rosbags.rosbag2 import Writer
+from rosbags.typesys import Stores, get_typestore
 from scipy.spatial.transform import Rotation
 
 from itcm.bags import BagWriter
@@ -123,9 +125,53 @@ def test_the_filter_is_zero_phase_and_removes_what_is_above_its_cut_off():
     assert np.abs(out - np.sin(2 * math.pi * t50))[inner].max() < 2e-3  # no lag, no 200 Hz
 
 
-def test_sparc_refuses_a_pen_at_rest():
+def test_sparc_refuses_a_pen_at_rest_and_a_signal_without_a_low_band():
     with pytest.raises(InvalidSetting, match="non-zero"):
         sparc(np.zeros(50), 50.0)
+    t = np.arange(0, 2, 0.02)
+    with pytest.raises(InvalidSetting, match="no frequency"):
+        sparc(np.sin(2 * math.pi * 20 * t), 50.0)  # zero mean, all of it at 20 Hz
+
+
+def test_buttons_sampled_apart_from_the_pose_hold_their_last_value(tmp_path):
+    """Poses at 1 kHz, buttons at 10 Hz (a robot's bag may do that): each pose takes
+    the buttons last sent, at or before its stamp."""
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    types = store.types
+    t = np.arange(0, 1, 1 / RATE)
+
+    def header(k: int) -> object:
+        ns = T0_NS + k * 1_000_000
+        time = types["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
+        return types["std_msgs/msg/Header"](stamp=time, frame_id="")
+
+    with Writer(tmp_path / "b", version=Writer.VERSION_LATEST) as w:
+        pose_c = w.add_connection("/master/pose", "geometry_msgs/msg/PoseStamped", typestore=store)
+        joy_c = w.add_connection("/master/buttons", "sensor_msgs/msg/Joy", typestore=store)
+        for k in range(t.size):
+            ns = T0_NS + k * 1_000_000
+            if k % 100 == 37:  # buttons between pose samples' stamps: at 37 ms, 137 ms, ...
+                joy = types["sensor_msgs/msg/Joy"](
+                    header=header(k),
+                    axes=np.zeros(0, np.float32),
+                    buttons=np.array([k >= 300, k >= 600], np.int32),
+                )
+                w.write(joy_c, ns, store.serialize_cdr(joy, "sensor_msgs/msg/Joy"))
+            pose = types["geometry_msgs/msg/PoseStamped"](
+                header=header(k),
+                pose=types["geometry_msgs/msg/Pose"](
+                    position=types["geometry_msgs/msg/Point"](x=t[k], y=0.0, z=0.0),
+                    orientation=types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
+                ),
+            )
+            w.write(pose_c, ns, store.serialize_cdr(pose, "geometry_msgs/msg/PoseStamped"))
+    m = read_master(tmp_path / "b")
+    assert m.t.size == 1000 and m.t0_ns == T0_NS
+    np.testing.assert_allclose(m.position[:, 0], t)
+    k = np.arange(1000)
+    last_sent = np.maximum(k - (k - 37) % 100, 37)  # before 37 ms: the first message
+    np.testing.assert_array_equal(m.coupled, last_sent >= 300)
+    np.testing.assert_array_equal(m.gripper, last_sent >= 600)
 
 
 def test_a_trial_bag_gives_its_tct_segments_and_gripper_actions(tmp_path, kin):
