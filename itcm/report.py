@@ -133,7 +133,11 @@ def write_trials(rows: Iterable[TrialRow], path: str | Path) -> None:
     """
 
     def cell(v: object) -> str:
-        return "" if v is None else repr(v) if isinstance(v, float) else str(v)
+        if v is None:
+            return ""
+        if isinstance(v, float | np.floating):
+            return repr(float(v))  # numpy 2's repr of np.float64 names the type
+        return str(bool(v)) if isinstance(v, np.bool_) else str(v)
 
     with atomic_path(path) as tmp, tmp.open("w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
@@ -192,6 +196,12 @@ def _p(v: float) -> str:
     return "–" if not math.isfinite(v) else "< 0.001" if v < 0.001 else f"{v:.3f}"
 
 
+def _least(values: Sequence[float]) -> float:
+    """The smallest finite value (NaN if none is)."""
+    finite = [v for v in values if math.isfinite(v)]
+    return min(finite) if finite else math.nan
+
+
 def table_rows(analyses: Sequence[MetricAnalysis]) -> list[dict[str, object]]:
     """One dict per metric: the columns of `table.csv`."""
     rows = []
@@ -233,6 +243,7 @@ def table_markdown(analyses: Sequence[MetricAnalysis]) -> str:
         "H1 r",
         "H2 p",
         "H2 r",
+        "normality p (K-S / Lilliefors)",
     ]
     lines = [
         _TABLE_TITLE,
@@ -240,7 +251,7 @@ def table_markdown(analyses: Sequence[MetricAnalysis]) -> str:
         f"{n} participants; mean (sd) of the participant means. H1: ITCM-high better than "
         "ITCM-low; H2 tested against its negation, ITCM-high worse than Expert (H2 stands "
         "unless that p is small). One-tailed paired t-tests, p Bonferroni-corrected (×2); "
-        "r = t / √(t² + df).",
+        "r = t / √(t² + df). Normality: the smallest p over the conditions.",
         "",
         "| " + " | ".join(head) + " |",
         "|" + "---|" * len(head),
@@ -257,6 +268,8 @@ def table_markdown(analyses: Sequence[MetricAnalysis]) -> str:
             _fmt(a.h1.r, 2),
             _p(a.h2.p_bonferroni),
             _fmt(a.h2.r, 2),
+            f"{_p(_least([n.ks_p for n in a.normality.values()]))} / "
+            f"{_p(_least([n.lilliefors_p for n in a.normality.values()]))}",
         ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -299,7 +312,7 @@ def plot_participants(trials: pd.DataFrame, metric: str, path: str | Path) -> No
 
     x: participants, the three conditions side by side; a marker and bar per
     participant and condition: the mean of its recorded successful repetitions and
-    its 95 % confidence interval (`mean_ci95`); the repetitions as small dots.
+    its 95 % confidence interval (`mean_ci95`); the repetitions as dots just left of it.
     """
     label, unit = REPORT_METRICS[metric]
     recorded = trials[~trials["practice"] & trials["success"]]
@@ -317,7 +330,7 @@ def plot_participants(trials: pd.DataFrame, metric: str, path: str | Path) -> No
             if v.empty:
                 continue
             m, lo, hi = mean_ci95(v.to_numpy())
-            ax.scatter(np.full(v.size, i + dx), v, s=6, color=colour, alpha=0.4, lw=0)
+            ax.scatter(np.full(v.size, i + dx - 0.08), v, s=12, color=colour, alpha=0.6, lw=0)
             ax.errorbar(
                 i + dx,
                 m,

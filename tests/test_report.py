@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 
 import numpy as np
@@ -87,6 +88,17 @@ def test_trials_round_trip_with_the_same_bytes(tmp_path):
     assert table["tct"].iloc[5] == rows[5].tct  # repr: exact round trip
     assert math.isnan(table["tct"].iloc[-1]) and table["failure"].iloc[-1] == "never opened"
     assert table["failure"].iloc[0] == ""
+    as_numpy = [
+        dataclasses.replace(
+            r,
+            tct=None if r.tct is None else np.float64(r.tct),
+            success=np.bool_(r.success),
+            repetition=np.int64(r.repetition),
+        )
+        for r in rows
+    ]
+    write_trials(as_numpy, tmp_path / "c.csv")
+    assert (tmp_path / "c.csv").read_bytes() == (tmp_path / "a.csv").read_bytes()
 
 
 def test_a_table_of_other_columns_is_refused(tmp_path):
