@@ -5,41 +5,30 @@ with position `(ix·step, iy·step, z_origin + iz·step)` and rotation
 `Rz(iyaw·rot_step) · Ry(ipitch·rot_step) · Rx(iroll·rot_step)` (ROS roll-pitch-yaw).
 Roll and yaw wrap (16 bins of π/8 for a full turn); pitch lies in [-π/2, π/2].
 At pitch = ±π/2 roll and yaw turn about one axis (gimbal lock), so such cells are
-made canonical: roll 0, its angle folded into yaw.
+made canonical: roll 0, its angle folded into yaw. That fold needs ±π/2 to be a
+pitch bin centre, so `rot_step` must divide π/2 (a number of bins per turn that is
+a multiple of 4); other steps are refused rather than folded wrongly.
+
+The level bin (roll and pitch bins 0) holds only poses tilted by at most
+rot_step/2 (the angle between the pose's z axis and its frame's): rounding roll and
+pitch separately would also file a pose tilted by up to √2·rot_step/2 there (roll
+and pitch each just under half a step). Such a pose goes to the neighbouring roll
+or pitch bin on the side of its larger component.
 """
 
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from itcm.errors import GridMismatch, InvalidSetting
+from itcm.transforms import matrix_from_rpy, rpy_from_matrix, tilt_angle
 
 _BITS = 10
 _OFFSET = 1 << (_BITS - 1)
 _MASK = (1 << _BITS) - 1
-
-
-def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
-    """Roll, pitch, yaw (N, 3) [rad] of rotation matrices R (N, 3, 3), R = Rz·Ry·Rx.
-
-    At gimbal lock (pitch = ±π/2) scipy sets the roll to 0 and warns; the grid
-    expects exactly that, so the warning is silenced here.
-    """
-    R = np.asarray(R, float).reshape(-1, 3, 3)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Gimbal lock detected")
-        return Rotation.from_matrix(R).as_euler("ZYX")[:, ::-1]
-
-
-def matrix_from_rpy(rpy: np.ndarray) -> np.ndarray:
-    """Rotation matrices (N, 3, 3) from roll, pitch, yaw (N, 3) [rad]: Rz·Ry·Rx."""
-    rpy = np.asarray(rpy, float).reshape(-1, 3)
-    return Rotation.from_euler("ZYX", rpy[:, ::-1]).as_matrix()
 
 
 @dataclass(frozen=True)
@@ -48,7 +37,8 @@ class Grid:
 
     Attributes:
         step: cell size in x, y, z [m].
-        rot_step: cell size in roll, pitch, yaw [rad]; must divide 2π.
+        rot_step: cell size in roll, pitch, yaw [rad]; must divide π/2 (see the
+            module's docstring: the gimbal-lock fold).
         z_origin: z [m] of the centre of layer iz = 0 (a map puts its reference
             height there, so the height band of ± step/2 is exactly one layer).
     """
@@ -60,9 +50,14 @@ class Grid:
     def __post_init__(self) -> None:
         if not (self.step > 0 and math.isfinite(self.step)):
             raise InvalidSetting(f"grid step must be > 0 m, got {self.step}")
-        turns = 2 * math.pi / self.rot_step if self.rot_step > 0 else 0.0
-        if not (self.rot_step > 0 and abs(turns - round(turns)) < 1e-9):
-            raise InvalidSetting(f"grid rot_step must divide 2π, got {self.rot_step}")
+        quarters = math.pi / 2 / self.rot_step if self.rot_step > 0 else 0.0
+        if not (
+            math.isfinite(quarters) and quarters >= 1 and abs(quarters - round(quarters)) < 1e-9
+        ):
+            raise InvalidSetting(
+                f"grid rot_step must divide π/2 (so that pitch ±π/2 is a bin centre and the "
+                f"gimbal-lock fold is exact), got {self.rot_step} rad"
+            )
 
     @property
     def rot_bins(self) -> int:
@@ -84,7 +79,15 @@ class Grid:
         p = T[:, :3, 3].copy()
         p[:, 2] -= self.z_origin
         ijk = np.rint(p / self.step).astype(np.int64)
-        rpy = np.rint(rpy_from_matrix(T[:, :3, :3]) / self.rot_step).astype(np.int64)
+        bins = rpy_from_matrix(T[:, :3, :3]) / self.rot_step
+        rpy = np.rint(bins).astype(np.int64)
+        tilted = (rpy[:, 0] == 0) & (rpy[:, 1] == 0)
+        tilted &= tilt_angle(T[:, :3, :3]) > self.rot_step / 2
+        if tilted.any():
+            r, p = bins[tilted, 0], bins[tilted, 1]
+            roll_side = np.abs(r) >= np.abs(p)
+            rpy[tilted, 0] = np.where(roll_side, np.where(r < 0, -1, 1), 0)
+            rpy[tilted, 1] = np.where(roll_side, 0, np.where(p < 0, -1, 1))
         return self.canonical(np.concatenate([ijk, rpy], axis=1))
 
     def canonical(self, cells: np.ndarray) -> np.ndarray:

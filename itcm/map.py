@@ -23,7 +23,9 @@ class MapMeta:
 
     Attributes:
         reference_height: TCP height [m] in `base_footprint` the map was built at.
-        lift: `torso_lift_joint` [m] of the recording (median of the kept samples).
+        lift: the reference lift [m]: `torso_lift_joint` of base layer 0 (a lift the
+            robot had; a sample recorded δ higher lies δ higher in the TCP frame,
+            see `itcm.lifts`).
         robot_hash: `TiagoKinematics.model_hash` of the robot.
         sources: recordings (bag paths) read.
         n_samples: samples read; `n_kept`: samples left after the height filter.
@@ -58,7 +60,7 @@ class ItcmMap:
         manip: (M,) normalised penalised manipulability in [0, 1].
         visib: (M,) normalised visibility in [0, 1].
         T_tcp_base: (M, 4, 4) pose of the base in the TCP frame of the sample kept
-            in each cell [m].
+            in each cell [m], the base taken at the reference lift `meta.lift`.
         meta: provenance.
     """
 

@@ -6,7 +6,7 @@
   0 at a joint limit and ≈ 1 away from them; the map uses `w_c = w · P`.
 - `visibility`: how well the head camera sees the TCP from its rest pose, in
   [0, 1], from the yaw and pitch of the camera→TCP direction (`ViewCone`).
-- `minmax`: normalisation over a map to [0, 1].
+- `minmax`: normalisation over a map to [0, 1] (a constant score is kept as it is).
 """
 
 from __future__ import annotations
@@ -45,8 +45,9 @@ def joint_limit_penalty(
             product is at most 4⁻⁷ ≈ 6.1e-5 and `k = 1e6` gives P ≈ 1 mid-range.
 
     Returns:
-        1 − exp(−k · Π_i (q_i − lb_i)(ub_i − q_i)/(ub_i − lb_i)²); 0 at (or beyond)
-        a limit, since a negative product is clamped to 0.
+        1 − exp(−k · Π_i (q_i − lb_i)(ub_i − q_i)/(ub_i − lb_i)²); 0 when any joint
+        is at or beyond a limit (its factor is ≤ 0; with an even number of joints
+        past their limits the product alone would be positive again).
     """
     q = np.atleast_2d(np.asarray(q, float))
     lower = np.asarray(lower, float)
@@ -54,8 +55,8 @@ def joint_limit_penalty(
     if np.any(upper <= lower):
         raise InvalidSetting(f"joint limits must have upper > lower, got {lower} and {upper}")
     factors = (q - lower) * (upper - q) / (upper - lower) ** 2
-    prod = np.prod(factors, axis=1)
-    return 1.0 - np.exp(-k * np.maximum(prod, 0.0))
+    prod = np.where(np.all(factors > 0.0, axis=1), np.prod(factors, axis=1), 0.0)
+    return 1.0 - np.exp(-k * prod)
 
 
 @dataclass(frozen=True)
@@ -152,16 +153,17 @@ def visibility(p_tcp_sh: np.ndarray, p_cam_sh: np.ndarray, cone: ViewCone) -> np
 
 
 def minmax(x: np.ndarray) -> np.ndarray:
-    """Min–max normalisation (N,) of x (N,) to [0, 1].
+    """Min–max normalisation (N,) of a score x (N,) in [0, 1] to [0, 1].
 
-    A constant array (including a single value) maps to all ones: every cell is
-    then as good as the best, which keeps a one-cell map's score at 1 rather than
-    dividing by zero. An empty array stays empty.
+    A constant array (including a single value) has no range to stretch; it is
+    kept as it is (clipped to [0, 1]), since both scores it is applied to already
+    lie in [0, 1]: an all-zero visibility stays 0 and adds nothing to the
+    combined score, rather than becoming a perfect 1. An empty array stays empty.
     """
     x = np.asarray(x, float)
     if x.size == 0:
         return x.copy()
     lo, hi = float(np.min(x)), float(np.max(x))
     if hi - lo <= 0.0:
-        return np.ones_like(x)
+        return np.clip(x, 0.0, 1.0)
     return (x - lo) / (hi - lo)

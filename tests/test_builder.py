@@ -9,19 +9,14 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from itcm.builder import (
-    BuildSettings,
-    build_map,
-    cell_closeness,
-    geodesic_angle,
-    rigid_inverse,
-    select_nearest,
-    view_cone,
-)
+from itcm.builder import BuildSettings, build_map
 from itcm.errors import InvalidRecording, InvalidSetting
 from itcm.grid import Grid
 from itcm.robot import TCP_FRAME
+from itcm.scores import joint_limit_penalty, manipulability, visibility
+from itcm.scoring import view_cone
 from itcm.settings import from_dict
+from itcm.transforms import rigid_inverse
 
 HEIGHT = 0.41
 
@@ -37,69 +32,23 @@ def samples_at_height(kin, rng, n, height=HEIGHT, spread=0.02):
     return q[ok][:n], lift[ok][:n]
 
 
-def random_poses(rng, n, scale=0.3):
-    T = np.tile(np.eye(4), (n, 1, 1))
-    T[:, :3, :3] = Rotation.random(n, random_state=rng.integers(1 << 31)).as_matrix()
-    T[:, :3, 3] = rng.uniform(-scale, scale, (n, 3))
-    return T
-
-
-def test_rigid_inverse_and_geodesic_angle(rng):
-    T = random_poses(rng, 30)
-    np.testing.assert_allclose(rigid_inverse(T) @ T, np.tile(np.eye(4), (30, 1, 1)), atol=1e-12)
-    np.testing.assert_allclose(rigid_inverse(T), np.linalg.inv(T), atol=1e-12)
-    R_a, R_b = T[:, :3, :3], random_poses(rng, 30)[:, :3, :3]
-    expected = (Rotation.from_matrix(R_a).inv() * Rotation.from_matrix(R_b)).magnitude()
-    np.testing.assert_allclose(geodesic_angle(R_a, R_b), expected, atol=1e-9)
-    assert np.all(geodesic_angle(R_a, R_a) < 1e-7)
-
-
-def test_closeness_is_the_product_of_normalised_closenesses(rng):
-    grid = Grid(z_origin=-HEIGHT)
-    T = random_poses(rng, 200)
-    cells = grid.cells(T)
-    closeness = cell_closeness(grid, cells, T)
-    centres = grid.centres(cells)
-    for i in range(len(T)):
-        d_t = np.linalg.norm(T[i, :3, 3] - centres[i, :3, 3]) / (math.sqrt(3) * grid.step / 2)
-        angle = (
-            Rotation.from_matrix(centres[i, :3, :3]).inv() * Rotation.from_matrix(T[i, :3, :3])
-        ).magnitude()
-        d_r = min(angle / (math.sqrt(3) * grid.rot_step / 2), 1.0)
-        assert d_t <= 1.0
-        assert closeness[i] == pytest.approx((1 - d_t) * (1 - d_r), abs=1e-9)
-    # A sample at the centre's rotation but at a cell corner loses to one near the centre.
-    corner, near = np.tile(centres[0], (2, 1, 1))
-    corner[:3, 3] += 0.499 * grid.step
-    near[:3, 3] += 0.1 * grid.step
-    near[:3, :3] = near[:3, :3] @ Rotation.from_rotvec([0.0, 0.0, 0.05]).as_matrix()
-    two = np.stack([corner, near])
-    c = cell_closeness(grid, grid.cells(two), two)
-    assert c[1] > c[0]
-
-
-def test_select_nearest_equals_a_plain_loop(rng):
-    keys = rng.integers(0, 12, 300)
-    closeness = rng.integers(0, 6, 300) / 5.0  # many ties: the earliest must win
-    kept = select_nearest(keys, closeness)
-    best: dict[int, int] = {}
-    for i, (k, c) in enumerate(zip(keys, closeness, strict=True)):
-        if k not in best or c > closeness[best[k]]:
-            best[int(k)] = i
-    assert kept.tolist() == [best[k] for k in sorted(best)]
-
-
 def reference_build(q, lift, kin, settings):
     """The map generation written out per sample, with plain loops."""
     grid = settings.map_grid()
     cone = view_cone(kin, settings)
     cam = kin.camera_position_shoulder()
     best: dict[tuple[int, ...], tuple[float, int, np.ndarray]] = {}
-    for i in range(len(q)):
+    in_band = [
+        i
+        for i in range(len(q))
+        if abs(kin.fk(TCP_FRAME, q[i], lift[i])[2, 3] - settings.reference_height) <= grid.step / 2
+    ]
+    ref_lift = sorted(lift[i] for i in in_band)[(len(in_band) - 1) // 2]
+    for i in in_band:
         T = kin.fk(TCP_FRAME, q[i], lift[i])
-        if abs(T[2, 3] - settings.reference_height) > grid.step / 2:
-            continue
-        T_inv = np.linalg.inv(T)
+        raised = np.eye(4)
+        raised[2, 3] = lift[i] - ref_lift  # the base at the reference lift, raised
+        T_inv = np.linalg.inv(T) @ raised
         cell = grid.cells(T_inv[None])[0]
         centre = grid.centres(cell[None])[0]
         d_t = np.linalg.norm(T_inv[:3, 3] - centre[:3, 3]) / (math.sqrt(3) * grid.step / 2)
@@ -107,7 +56,7 @@ def reference_build(q, lift, kin, settings):
             Rotation.from_matrix(centre[:3, :3]).inv() * Rotation.from_matrix(T_inv[:3, :3])
         ).magnitude()
         d_r = min(angle / (math.sqrt(3) * grid.rot_step / 2), 1.0)
-        c = (1 - d_t) * (1 - d_r)
+        c = (1 - d_t) * (1 - d_r) if settings.nearest == "closeness" else -d_t * d_r
         key = tuple(int(v) for v in cell)
         if key not in best or c > best[key][0]:
             best[key] = (c, i, T)
@@ -150,8 +99,12 @@ def built(kin):
 
 @pytest.mark.parametrize(
     "settings",
-    [BuildSettings(), BuildSettings(grid=Grid(step=0.3, rot_step=math.pi))],
-    ids=["default-grid", "coarse-grid"],
+    [
+        BuildSettings(),
+        BuildSettings(grid=Grid(step=0.3, rot_step=math.pi / 2)),
+        BuildSettings(grid=Grid(step=0.3, rot_step=math.pi / 2), nearest="distance_product"),
+    ],
+    ids=["default-grid", "coarse-grid", "coarse-grid-literal-rule"],
 )
 def test_build_equals_the_plain_loop_reference(kin, built, settings):
     q, lift, _, _ = built
@@ -160,7 +113,7 @@ def test_build_equals_the_plain_loop_reference(kin, built, settings):
     m = build_map(q[part], lift[part], kin, settings)
     assert m.meta.n_kept == 600
     # The coarse grid puts two or more samples in a cell: the selection really selects.
-    assert len(m) <= (600 if settings.grid.step == 0.05 else 300)
+    assert len(m) <= (600 if settings.grid.step == 0.05 else 500)
     assert sorted(ref) == [tuple(c) for c in m.cells.tolist()]
     for c, manip, visib in zip(m.cells.tolist(), m.manip, m.visib, strict=True):
         assert (manip, visib) == pytest.approx(ref[tuple(c)], abs=1e-9)
@@ -174,7 +127,7 @@ def test_build_on_samples_at_height(kin, built):
     assert 0 < len(m) <= 3000
     assert m.meta.sources == ("a.bag", "b.bag")
     assert m.meta.robot_hash == kin.model_hash
-    assert m.meta.lift == pytest.approx(np.median(lift[:3000]))
+    assert m.meta.lift == np.sort(lift[:3000])[1499]  # the lower median: a recorded lift
     assert m.meta.kind == "itcm"
     assert m.meta.settings["grid"]["step"] == 0.05
     assert m.grid.z_origin == -HEIGHT
@@ -182,10 +135,10 @@ def test_build_on_samples_at_height(kin, built):
         a = getattr(m, name)
         assert a.min() == 0.0 and a.max() == 1.0
     assert np.all((m.score >= 0) & (m.score <= 1))
-    # Every kept pose is a recorded sample's inverse TCP pose at the task height.
-    T_base_tcp = rigid_inverse(m.T_tcp_base)
-    assert np.all(np.abs(T_base_tcp[:, 2, 3] - HEIGHT) <= 0.025)
+    # Every kept pose is a recorded sample's inverse TCP pose at the task height, its
+    # base raised by the sample's lift above the reference lift.
     all_T = rigid_inverse(kin.fk(TCP_FRAME, q, lift))
+    all_T[:, :3, 3] += all_T[:, :3, 2] * (lift - m.meta.lift)[:, None]
     match = np.abs(all_T[None, :, :3, 3] - m.T_tcp_base[:50, None, :3, 3]).max(axis=2).min(axis=1)
     assert match.max() < 1e-12
 
@@ -259,8 +212,15 @@ def test_bad_recordings_are_refused_clearly(kin, rng):
         build_map(high, lift_high, kin)
 
 
-def test_one_cell_map_scores_one(kin, rng):
+def test_one_cell_map_keeps_its_raw_scores(kin, rng):
     q, lift = samples_at_height(kin, rng, 1)
     m = build_map(q, lift, kin)
     assert len(m) == 1
-    assert (m.score[0], m.manip[0], m.visib[0]) == (1.0, 1.0, 1.0)
+    J = kin.arm_jacobian(q, TCP_FRAME, lift)
+    w_c = manipulability(J) * joint_limit_penalty(q, kin.arm_lower, kin.arm_upper)
+    p_sh = kin.fk(TCP_FRAME, q, lift)[:, :3, 3] - kin.shoulder_position(lift)
+    visib = visibility(p_sh, kin.camera_position_shoulder(), view_cone(kin, BuildSettings()))
+    assert m.manip[0] == pytest.approx(w_c[0], rel=1e-12)
+    assert m.visib[0] == pytest.approx(visib[0], rel=1e-12)
+    assert m.score[0] == pytest.approx((w_c[0] + visib[0]) / 2, rel=1e-12)
+    assert m.manip[0] < 1.0

@@ -62,3 +62,45 @@ def test_grid_settings_checked():
     assert Grid(rot_step=math.pi / 4).rot_bins == 8
     with pytest.raises(GridMismatch):
         Grid().check_same(Grid(step=0.1))
+
+
+@pytest.mark.parametrize("rot_step", [math.pi / 2, math.pi / 4, math.pi / 8, math.pi / 12])
+def test_gimbal_fold_keeps_the_rotation_on_every_accepted_grid(rot_step):
+    g = Grid(rot_step=rot_step)
+    q = g.rot_bins // 4
+    b = np.arange(g.rot_bins)
+    roll, pitch, yaw = np.meshgrid(b, np.arange(-q, q + 1), b, indexing="ij")
+    cells = np.c_[np.zeros((roll.size, 3), np.int64), roll.ravel(), pitch.ravel(), yaw.ravel()]
+    canonical = g.canonical(cells)
+    np.testing.assert_allclose(g.centres(canonical), g.centres(cells), atol=1e-12)
+    np.testing.assert_array_equal(g.cells(g.centres(cells)), canonical)
+
+
+@pytest.mark.parametrize("rot_step", [math.pi / 3, math.pi, 2 * math.pi / 5, 2 * math.pi])
+def test_grids_whose_fold_would_be_wrong_are_refused(rot_step):
+    # π/3: the old fold took pitch 60° for gimbal lock, turning (60°, 60°, 120°) into
+    # another rotation; π: every roll was zeroed.
+    with pytest.raises(InvalidSetting, match="divide π/2"):
+        Grid(rot_step=rot_step)
+
+
+def test_a_pose_tilted_beyond_the_level_bin_never_gets_a_level_cell(rng):
+    g = Grid()
+    half = g.rot_step / 2
+    # Roll and pitch each just under half a bin: tilted by about √2·half.
+    n = 400
+    rp = rng.uniform(0.6, 0.999, (n, 2)) * half * rng.choice([-1, 1], (n, 2))
+    rpy = np.c_[rp, rng.uniform(-math.pi, math.pi, n)]
+    T = np.tile(np.eye(4), (n, 1, 1))
+    T[:, :3, :3] = matrix_from_rpy(rpy)
+    tilt = np.degrees(np.arccos(np.clip(T[:, 2, 2], -1, 1)))
+    cells = g.cells(T)
+    level = (cells[:, 3] == 0) & (cells[:, 4] == 0)
+    beyond = tilt > math.degrees(half)
+    assert beyond.sum() > 100 and (~beyond).sum() > 10
+    assert not level[beyond].any()
+    assert level[~beyond].all()
+    # A tilted pose goes to the roll or pitch neighbour on the side of its larger part.
+    big_roll = beyond & (np.abs(rp[:, 0]) >= np.abs(rp[:, 1]))
+    np.testing.assert_array_equal(cells[big_roll, 3] % g.rot_bins, np.sign(rp[big_roll, 0]) % 16)
+    np.testing.assert_array_equal(cells[big_roll, 4], 0)

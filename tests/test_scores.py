@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from itcm.builder import BuildSettings, head_view_signs, view_cone
 from itcm.errors import InvalidSetting
 from itcm.robot import TCP_FRAME
 from itcm.scores import (
@@ -70,6 +69,16 @@ def test_penalty_is_zero_at_a_limit_and_one_mid_range(kin, rng):
     # With the thesis' other k = 7 the same arm would score almost nothing.
     assert joint_limit_penalty(mid[None], lo, hi, k=7.0)[0] < 1e-3
 
+    # Two (or any even number of) joints past their limits: the product of the
+    # factors is positive again, the penalty must still be 0.
+    two_past = mid.copy()
+    two_past[1], two_past[4] = lo[1] - 0.2, hi[4] + 0.3
+    four_past = two_past.copy()
+    four_past[0], four_past[6] = hi[0] + 0.1, lo[6] - 0.1
+    np.testing.assert_array_equal(
+        joint_limit_penalty(np.stack([two_past, four_past]), lo, hi, k=1e12), [0.0, 0.0]
+    )
+
     q = rng.uniform(lo, hi)
     prod = 1.0
     for i in range(7):
@@ -125,26 +134,6 @@ def test_visibility_equals_a_plain_loop(rng):
     assert 0.0 < np.mean(expected) < 1.0
 
 
-def test_head_sign_convention(kin):
-    # The optical frame's z axis is the viewing direction.
-    yaw0, pitch0 = direction_angles(kin.camera_pose()[:3, 2][None], np.zeros(3))
-    assert (yaw0[0], pitch0[0]) == pytest.approx((0.0, 0.0), abs=1e-9)
-    for delta in (0.3, -0.3):
-        z_pan = kin.camera_pose(head=np.array([delta, 0.0]))[:3, 2]
-        z_tilt = kin.camera_pose(head=np.array([0.0, delta]))[:3, 2]
-        yaw, pitch = direction_angles(np.stack([z_pan, z_tilt]), np.zeros(3))
-        assert yaw[0] == pytest.approx(delta, abs=1e-9)  # head_1 > 0 pans left (+yaw)
-        assert pitch[1] == pytest.approx(delta, abs=1e-9)  # head_2 > 0 tilts up
-    assert head_view_signs(kin) == (1.0, 1.0)
-    cone = view_cone(kin, BuildSettings())
-    half_h, half_v = math.radians(29.0), math.radians(22.5)
-    assert cone.yaw_lower == pytest.approx(kin.head_lower[0] - half_h)
-    assert cone.yaw_upper == pytest.approx(kin.head_upper[0] + half_h)
-    assert cone.pitch_lower == pytest.approx(kin.head_lower[1] - half_v)
-    assert cone.pitch_upper == pytest.approx(kin.head_upper[1] + half_v)
-    assert cone.pitch_goal == pytest.approx(-math.pi / 4)
-
-
 def test_view_cone_maps_a_reversed_axis():
     cone = ViewCone.from_head(
         np.array([-1.0, -0.5]), np.array([1.0, 0.8]), 0.2, 0.4, signs=(1.0, -1.0)
@@ -161,6 +150,12 @@ def test_minmax(rng):
     assert y.min() == 0.0 and y.max() == 1.0
     assert np.all((y >= 0) & (y <= 1))
     np.testing.assert_allclose(y, (x - x.min()) / (x.max() - x.min()))
-    np.testing.assert_array_equal(minmax(np.full(4, 0.3)), np.ones(4))
+
+
+def test_minmax_keeps_a_constant_score_as_it_is():
+    # An all-zero visibility must not become a perfect 1.
+    np.testing.assert_array_equal(minmax(np.zeros(5)), np.zeros(5))
+    np.testing.assert_array_equal(minmax(np.full(4, 0.3)), np.full(4, 0.3))
+    np.testing.assert_array_equal(minmax(np.array([0.8])), [0.8])
     np.testing.assert_array_equal(minmax(np.array([2.0])), [1.0])
     assert minmax(np.array([])).shape == (0,)

@@ -1,0 +1,117 @@
+"""Pose helpers shared by the builder, the task, the merge and the scene.
+
+`T_a_b` (4, 4) is the pose of frame b in frame a [m]; stacks are (N, 4, 4). A *floor
+pose* is a rotation about the vertical and a translation in the floor plane (z = 0):
+a base on the floor or a task frame. A *planar pose* is the triple (x [m], y [m],
+yaw [rad]) of a floor pose. Rotations go through scipy's `Rotation` where it does
+the job (Euler angles, geodesic angles).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from itcm.errors import InvalidSetting
+
+_TOL = 1e-9
+
+
+def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw (N, 3) [rad] of rotation matrices R (N, 3, 3), R = Rz·Ry·Rx.
+
+    At gimbal lock (pitch = ±π/2) scipy sets the roll to 0 and warns; the grid
+    expects exactly that, so the warning is silenced here.
+    """
+    R = np.asarray(R, float).reshape(-1, 3, 3)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Gimbal lock detected")
+        return Rotation.from_matrix(R).as_euler("ZYX")[:, ::-1]
+
+
+def matrix_from_rpy(rpy: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) from roll, pitch, yaw (N, 3) [rad]: Rz·Ry·Rx."""
+    rpy = np.asarray(rpy, float).reshape(-1, 3)
+    return Rotation.from_euler("ZYX", rpy[:, ::-1]).as_matrix()
+
+
+def wrap_angle(a: np.ndarray | float) -> np.ndarray:
+    """Angles wrapped to [-π, π) [rad]."""
+    return (np.asarray(a, float) + math.pi) % (2 * math.pi) - math.pi
+
+
+def pose_xy_yaw(x: float, y: float, yaw: float, z: float = 0.0) -> np.ndarray:
+    """Homogeneous pose (4, 4) at (x, y, z) [m] rotated by yaw [rad] about z."""
+    return level_poses(np.array([[x, y, z]], float), np.array([yaw], float))[0]
+
+
+def level_poses(xyz: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Poses (N, 4, 4) at positions xyz (N, 3) [m] rotated by yaw (N,) [rad] about z."""
+    yaw = np.asarray(yaw, float).reshape(-1)
+    T = np.tile(np.eye(4), (yaw.shape[0], 1, 1))
+    T[:, :3, :3] = Rotation.from_euler("z", yaw[:, None]).as_matrix()
+    T[:, :3, 3] = xyz
+    return T
+
+
+def yaw_of(T: np.ndarray) -> np.ndarray:
+    """Heading [rad] of the x axis of poses or rotations T (…, 3+, 3+) about z, in [-π, π]."""
+    T = np.asarray(T, float)
+    return np.arctan2(T[..., 1, 0], T[..., 0, 0])
+
+
+def rigid_inverse(T: np.ndarray) -> np.ndarray:
+    """Inverses (…, 4, 4) of rigid transforms T (…, 4, 4): [Rᵀ, −Rᵀp]."""
+    T = np.asarray(T, float)
+    R_t = np.swapaxes(T[..., :3, :3], -1, -2)
+    inv = np.zeros_like(T)
+    inv[..., :3, :3] = R_t
+    inv[..., :3, 3] = -np.einsum("...ij,...j->...i", R_t, T[..., :3, 3])
+    inv[..., 3, 3] = 1.0
+    return inv
+
+
+def geodesic_angle(R_a: np.ndarray, R_b: np.ndarray) -> np.ndarray:
+    """Angles (N,) [rad] in [0, π] of the rotations R_aᵀ R_b, for R_a, R_b (N, 3, 3).
+
+    scipy's `magnitude` is 2·atan2(|v|, |w|) of the quaternion, accurate near 0.
+    """
+    a = Rotation.from_matrix(np.asarray(R_a, float).reshape(-1, 3, 3))
+    b = Rotation.from_matrix(np.asarray(R_b, float).reshape(-1, 3, 3))
+    return (a.inv() * b).magnitude()
+
+
+def tilt_angle(R: np.ndarray) -> np.ndarray:
+    """Angles (N,) [rad] in [0, π] between the z axes of rotations R (N, 3, 3) and of
+    their parent frame: 0 for a level frame (a rotation about the vertical only).
+
+    The same for a rotation and its inverse, so for `T_base_tcp` and `T_tcp_base`.
+    """
+    R = np.asarray(R, float).reshape(-1, 3, 3)
+    return np.arctan2(np.hypot(R[:, 0, 2], R[:, 1, 2]), R[:, 2, 2])
+
+
+def check_floor_pose(T: np.ndarray, what: str = "T_world_task") -> np.ndarray:
+    """T (4, 4) as a float copy; raises `InvalidSetting` unless it is a floor pose."""
+    T = np.asarray(T, float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise InvalidSetting(f"{what} must be a finite 4×4 pose, got shape {T.shape}")
+    R = T[:3, :3]
+    level = abs(R[2, 2] - 1) < _TOL and np.allclose(R.T @ R, np.eye(3), atol=_TOL)
+    if not (level and abs(T[2, 3]) < _TOL and np.allclose(T[3], (0, 0, 0, 1))):
+        raise InvalidSetting(f"{what} must lie on the floor (a yaw about z, z = 0), got\n{T}")
+    return T.copy()
+
+
+def planar(T: np.ndarray) -> tuple[float, float, float]:
+    """(x [m], y [m], yaw [rad] in [-π, π)) of a floor pose T (4, 4)."""
+    T = np.asarray(T, float)
+    return float(T[0, 3]), float(T[1, 3]), float(wrap_angle(yaw_of(T)))
+
+
+def planar_inverse(pose: tuple[float, float, float]) -> tuple[float, float, float]:
+    """The planar pose of frame a in frame b, given that of b in a (x [m], y [m], yaw [rad])."""
+    return planar(rigid_inverse(pose_xy_yaw(*pose)))
