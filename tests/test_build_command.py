@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -13,11 +15,12 @@ from itcm.mapfile import load_map
 from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME, RobotSettings
 
 
-def _samples(kin, rng, n, height=0.41):
-    q = rng.uniform(kin.arm_lower, kin.arm_upper, (8 * n, 7))
-    lift = height - kin.fk(TCP_FRAME, q, 0.0)[:, 2, 3] + rng.uniform(-0.02, 0.02, 8 * n)
-    ok = (lift >= 0.0) & (lift <= 0.35)
-    return q[ok][:n], lift[ok][:n]
+def _samples(kin, rng, n, height=0.41, lift=0.10):
+    """n random arm samples at one lift [m] whose TCP is within 2 cm of height [m]."""
+    q = rng.uniform(kin.arm_lower, kin.arm_upper, (40 * n, 7))
+    ok = np.abs(kin.fk(TCP_FRAME, q, lift)[:, 2, 3] - height) <= 0.02
+    assert ok.sum() >= n
+    return q[ok][:n], np.full(n, lift) + rng.uniform(-0.001, 0.001, n)
 
 
 def _write_npz(path, q, lift):
@@ -33,7 +36,7 @@ def test_a_bad_recording_writes_nothing(kin, rng, tmp_path):
     nan[3, 0] = np.nan
     out_of_limits = q.copy()
     out_of_limits[5, 6] = kin.arm_lower[6] - 0.1
-    q_high, lift_high = _samples(kin, rng, 100, height=1.0)
+    q_high, lift_high = _samples(kin, rng, 100, height=1.0, lift=0.3)
     for arm, lf in (
         (nan, lift),
         (out_of_limits, lift),
@@ -64,7 +67,9 @@ def test_build_command_writes_the_map_png_and_text(kin, rng, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "samples read 2000, in the height band 2000" in printed
     m = load_map(out, robot_hash=kin.model_hash)
-    expected = build_map(q, lift, kin, BuildSettings())
+    ref = float(np.median(lift[:1200]))  # the lower of the two files' median lifts
+    ref = min(ref, float(np.median(lift[1200:])))
+    expected = build_map(q, lift, kin, BuildSettings(), reference_lift=ref)
     np.testing.assert_array_equal(m.cells, expected.cells)
     np.testing.assert_array_equal(m.score, expected.score)
     assert m.meta.sources == tuple(map(str, bags))
@@ -77,6 +82,33 @@ def test_build_command_writes_the_map_png_and_text(kin, rng, tmp_path, capsys):
     export_text = tmp_path / "again.txt"
     assert main(["export", str(out), "--text", str(export_text)]) == 0
     assert export_text.read_text() == text.read_text()
+
+
+def test_build_keeps_recordings_at_two_lifts_apart_and_reports_each(kin, rng, tmp_path, capsys):
+    q_low, lift_low = _samples(kin, rng, 400, lift=0.03)
+    q_high, lift_high = _samples(kin, rng, 400, lift=0.13)
+    low, high = tmp_path / "low.npz", tmp_path / "high.npz"
+    _write_npz(low, q_low, lift_low)
+    _write_npz(high, q_high, lift_high)
+    out = tmp_path / "map.npz"
+    assert main(["build", str(high), str(low), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert f"{high}: 400 samples at lift 0.130 m" in err and "layer +2" in err
+    assert f"{low}: 400 samples at lift 0.030 m" in err and "layer +0" in err
+    m = load_map(out)
+    assert m.meta.lift == pytest.approx(np.median(lift_low))
+    level = (m.cells[:, 3] == 0) & (m.cells[:, 4] == 0)
+    assert set(np.unique(m.cells[level, 2])) <= {-1, 0, 1, 2, 3}
+    # Lifts 7 cm apart would share a layer: refused, naming both files.
+    q_mid, lift_mid = _samples(kin, rng, 100, lift=0.10)
+    mid = tmp_path / "mid.npz"
+    _write_npz(mid, q_mid, lift_mid)
+    assert main(["build", str(low), str(mid), "--out", str(tmp_path / "mixed.npz")]) == 2
+    err = capsys.readouterr().err
+    assert re.search(
+        rf"{re.escape(str(mid))} at lift 0\.099\d m and {re.escape(str(low))}", err
+    ) or (re.search(rf"{re.escape(str(mid))} at lift 0\.100\d m and {re.escape(str(low))}", err))
+    assert not (tmp_path / "mixed.npz").exists()
 
 
 def test_build_command_reads_the_scenario_and_reports_errors(kin, rng, tmp_path, capsys):

@@ -20,7 +20,8 @@ def test_lifts_a_step_apart_get_their_own_layers(rng):
 
 
 def test_lifts_that_would_share_a_layer_are_refused_naming_both_files():
-    with pytest.raises(InvalidRecording, match=r"b\.bag at lift 0\.1000 m and a\.bag at lift 0\.0300"):
+    both = r"b\.bag at lift 0\.1000 m and a\.bag at lift 0\.0300 m"
+    with pytest.raises(InvalidRecording, match=both):
         file_lifts([np.full(10, 0.03), np.full(10, 0.10)], ["a.bag", "b.bag"], 0.05, 0.005)
 
 

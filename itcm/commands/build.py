@@ -5,7 +5,9 @@
 
 A scenario file's `[build]` table sets `BuildSettings`, its `[robot]` table
 `RobotSettings`. Every output is written atomically, and only after the whole map
-is built, so a bad recording leaves no file behind.
+is built, so a bad recording leaves no file behind. Recordings at several lifts are
+kept apart (`itcm.lifts`): each file's lift and base layer is printed, and lifts
+that would share a layer are refused.
 """
 
 from __future__ import annotations
@@ -20,11 +22,13 @@ import numpy as np
 
 from itcm.builder import BuildSettings, build_map
 from itcm.errors import InvalidSetting
+from itcm.lifts import file_lifts
 from itcm.map import ItcmMap
 from itcm.mapfile import export_text, load_map, save_map
 from itcm.plot import plot_map
 from itcm.recording import expand_paths, load_recording
 from itcm.robot import RobotSettings, TiagoKinematics
+from itcm.selection import cell_offsets
 from itcm.settings import from_dict, load_toml
 
 
@@ -63,6 +67,14 @@ def summary(itcm_map: ItcmMap, seconds: float | None = None) -> str:
         "mean offset from the cell centres: x {:.4f} m, y {:.4f} m, z {:.4f} m, "
         "rotation {:.3f} rad".format(*meta.centre_error, meta.centre_angle),
     ]
+    if len(itcm_map):
+        dp, angle = cell_offsets(itcm_map.grid, itcm_map.cells, itcm_map.T_tcp_base)
+        lines.append(
+            "largest offset from the cell centres: x {:.4f} m, y {:.4f} m, z {:.4f} m, "
+            "total {:.4f} m, rotation {:.3f} rad".format(
+                *np.abs(dp).max(axis=0), np.linalg.norm(dp, axis=1).max(), angle.max()
+            )
+        )
     if seconds is not None:
         lines.append(f"built in {seconds:.2f} s")
     return "\n".join(lines)
@@ -81,6 +93,7 @@ def build_and_write(
     sources: Sequence[str] = (),
     png: str | Path | None = None,
     text: str | Path | None = None,
+    reference_lift: float | None = None,
 ) -> tuple[ItcmMap, float]:
     """Build the map of samples (see `build_map`), then write `out` and the extras.
 
@@ -88,7 +101,7 @@ def build_and_write(
     time [s].
     """
     start = time.perf_counter()
-    itcm_map = build_map(q_arm, lift, kinematics, settings, sources)
+    itcm_map = build_map(q_arm, lift, kinematics, settings, sources, reference_lift)
     seconds = time.perf_counter() - start
     _stage(f"writing {out}")
     save_map(itcm_map, out)
@@ -103,20 +116,27 @@ def run_build(args: argparse.Namespace) -> int:
     settings, robot = load_scenario(args.scenario)
     paths = expand_paths(args.bags)
     _stage(f"reading {len(paths)} recording(s)")
-    recording = load_recording(paths)
-    _stage(
-        f"building the map from {len(recording)} samples "
-        f"({recording.duration_s / 60:.1f} min of recording)"
+    recordings = [load_recording([p]) for p in paths]
+    sources = [s for r in recordings for s in r.sources]
+    lifts = [r.lift() for r in recordings]
+    reference_lift, per_file = file_lifts(
+        lifts, sources, settings.grid.step, settings.lift_tolerance
     )
+    for f in per_file:
+        _stage(f.line())
+    n = sum(len(r) for r in recordings)
+    minutes = sum(r.duration_s for r in recordings) / 60
+    _stage(f"building the map from {n} samples ({minutes:.1f} min of recording)")
     itcm_map, seconds = build_and_write(
-        recording.arm(),
-        recording.lift(),
+        np.concatenate([r.arm() for r in recordings]),
+        np.concatenate(lifts),
         TiagoKinematics(robot),
         settings,
         args.out,
-        recording.sources,
+        sources,
         args.png,
         args.text,
+        reference_lift,
     )
     print(summary(itcm_map, seconds))
     return 0
