@@ -22,7 +22,8 @@ import numpy as np
 from itcm.grid import Grid
 from itcm.map import ItcmMap, MapMeta
 from itcm.merge import merge_task
-from itcm.task import Task, TaskSettings, make_task, task_from_targets
+from itcm.task import Task, make_task, task_from_targets
+from itcm.task_settings import TaskSettings
 
 GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)
 LIFT = 0.15

@@ -20,10 +20,12 @@ from itcm.errors import (
 from itcm.grid import Grid
 from itcm.map import ItcmMap, MapMeta
 from itcm.mapfile import export_text, import_text, load_map, save_map
-from itcm.merge import BasePose, TaskMap, merge_task
+from itcm.merge import merge_task
 from itcm.recording import Recording, load_recording, save_npz
 from itcm.robot import RobotSettings, TiagoKinematics
-from itcm.task import KeepOut, Task, TaskSettings, load_task_settings, make_task
+from itcm.task import Task, load_task_settings, make_task
+from itcm.task_settings import KeepOut, TaskSettings
+from itcm.taskmap import BasePose, TaskMap
 
 __all__ = [
     "BagWriter",

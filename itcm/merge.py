@@ -36,255 +36,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
-from itcm.arrays import readonly_copy
+from itcm.cellset import OFFSET, CellScores, intersect, key_column, max_per_key, task_keys, union
 from itcm.errors import GridMismatch, InvalidSetting, NoFeasibleBase
 from itcm.map import ItcmMap
-from itcm.task import KeepOut, Task, TaskSettings, make_task, wrap_angle
+from itcm.task import Task, make_task
+from itcm.task_settings import KeepOut, TaskSettings
+from itcm.taskmap import BasePose, TaskMap
+from itcm.transforms import check_floor_pose
+
+__all__ = ["LIFT_LIMITS", "BasePose", "TaskMap", "merge_task", "plan", "transform_map"]
 
 LIFT_LIMITS: tuple[float, float] = (0.0, 0.35)
 """TIAGo's `torso_lift_joint` range [m] (`TiagoKinematics.lift_limits`)."""
 
-_BITS = 15
-_OFFSET = 1 << (_BITS - 1)
-_MASK = (1 << _BITS) - 1
-_WEIGHTS = np.array([1 << (3 * _BITS), 1 << (2 * _BITS), 1 << _BITS, 1], np.int64)
 _TOL = 1e-9
-
-
-def task_keys(cells: np.ndarray) -> np.ndarray:
-    """One int64 per task cell (N,) from cells (N, 4) = (ix, iy, iyaw, ilift).
-
-    The key is linear in each index (``Σ (c_i + 2¹⁴)·2^(15·(3-i))``) and orders the cells
-    lexicographically, so adding a constant to a column adds a constant to every key
-    and keeps a sorted key array sorted.
-    """
-    cells = np.asarray(cells, np.int64).reshape(-1, 4)
-    if np.any(np.abs(cells) >= _OFFSET):
-        raise InvalidSetting(
-            f"task cell index beyond ±{_OFFSET - 1}: the task spans too many cells"
-        )
-    return (cells + _OFFSET) @ _WEIGHTS
-
-
-def task_unkeys(keys: np.ndarray) -> np.ndarray:
-    """Inverse of `task_keys`: cells (N, 4) int64."""
-    keys = np.asarray(keys, np.int64).reshape(-1)
-    return ((keys[:, None] >> (_BITS * np.arange(3, -1, -1))) & _MASK) - _OFFSET
-
-
-@dataclass(frozen=True, eq=False)
-class CellScores:
-    """A set of task-frame base cells with a score each.
-
-    Attributes:
-        keys: (N,) int64 `task_keys` of the cells, strictly increasing.
-        score: (N,) scores in [0, 1].
-    """
-
-    keys: np.ndarray
-    score: np.ndarray
-
-    def __post_init__(self) -> None:
-        keys = readonly_copy(self.keys, np.int64).reshape(-1)
-        score = readonly_copy(self.score, np.float64).reshape(-1)
-        if keys.shape != score.shape:
-            raise InvalidSetting(f"{keys.size} keys but {score.size} scores")
-        if np.any(np.diff(keys) <= 0):
-            raise InvalidSetting("cell keys must be strictly increasing (sorted and unique)")
-        object.__setattr__(self, "keys", keys)
-        object.__setattr__(self, "score", score)
-
-    @classmethod
-    def from_cells(cls, cells: np.ndarray, score: np.ndarray) -> CellScores:
-        """Cells (N, 4) with scores (N,), repeated cells merged by keeping the max."""
-        keys = task_keys(cells)
-        return cls(*_max_per_key(keys, np.asarray(score, float)))
-
-    def __len__(self) -> int:
-        return int(self.keys.size)
-
-    @property
-    def cells(self) -> np.ndarray:
-        """(N, 4) int64 cells (ix, iy, iyaw, ilift)."""
-        return task_unkeys(self.keys)
-
-
-def _max_per_key(keys: np.ndarray, score: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Sorted unique keys and the max score of each, from unsorted (N,) keys and scores."""
-    order = np.argsort(keys, kind="stable")
-    k, s = keys[order], score[order]
-    starts = np.flatnonzero(np.concatenate(([True], k[1:] != k[:-1])))
-    if k.size == 0 or starts.size == k.size:
-        return k, s
-    return k[starts], np.maximum.reduceat(s, starts)
-
-
-def intersect(*parts: CellScores) -> CellScores:
-    """∩: the cells in every part, each with its lowest score (eqs. 7 and 9)."""
-    if not parts:
-        raise InvalidSetting("intersect needs at least one map")
-    acc = parts[0]
-    for p in parts[1:]:
-        keys, ia, ib = np.intersect1d(acc.keys, p.keys, assume_unique=True, return_indices=True)
-        acc = CellScores(keys, np.minimum(acc.score[ia], p.score[ib]))
-    return acc
-
-
-def union(*parts: CellScores) -> CellScores:
-    """∪: the cells in any part, each with its highest score (eq. 8)."""
-    if not parts:
-        raise InvalidSetting("union needs at least one map")
-    if len(parts) == 1:
-        return parts[0]
-    keys = np.concatenate([p.keys for p in parts])
-    score = np.concatenate([p.score for p in parts])
-    return CellScores(*_max_per_key(keys, score))
-
-
-@dataclass(frozen=True)
-class BasePose:
-    """A base pose on the floor: `base_footprint` at (x, y) [m], yaw [rad], with its lift.
-
-    Attributes:
-        x, y: position [m]; yaw: heading of the base's x axis [rad] in [-π, π).
-        lift: `torso_lift_joint` [m] to use there.
-        score: TS-ITCM score in [0, 1].
-    """
-
-    x: float
-    y: float
-    yaw: float
-    lift: float
-    score: float
-
-    def matrix(self) -> np.ndarray:
-        """The pose (4, 4) of `base_footprint`."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        T = np.eye(4)
-        T[:2, :2] = [[c, -s], [s, c]]
-        T[:2, 3] = (self.x, self.y)
-        return T
-
-    def expressed_in(self, T_a_frame: np.ndarray) -> BasePose:
-        """This pose, given in `frame`, expressed in frame a (T_a_frame: (4, 4), on the floor)."""
-        T = np.asarray(T_a_frame, float) @ self.matrix()
-        yaw = float(wrap_angle(math.atan2(T[1, 0], T[0, 0])))
-        return BasePose(float(T[0, 3]), float(T[1, 3]), yaw, self.lift, self.score)
-
-    def as_dict(self) -> dict[str, float]:
-        """Plain numbers for JSON: x, y, lift [m], yaw [rad], yaw_deg [deg], score."""
-        return {
-            "x": self.x,
-            "y": self.y,
-            "yaw": self.yaw,
-            "yaw_deg": math.degrees(self.yaw),
-            "lift": self.lift,
-            "score": self.score,
-        }
-
-
-def check_floor_pose(T: np.ndarray, what: str = "T_world_task") -> np.ndarray:
-    """T (4, 4) as a float copy; raises unless it is a yaw about z with z translation 0."""
-    T = np.asarray(T, float)
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-        raise InvalidSetting(f"{what} must be a finite 4×4 pose, got shape {T.shape}")
-    R = T[:3, :3]
-    level = abs(R[2, 2] - 1) < _TOL and np.allclose(R.T @ R, np.eye(3), atol=_TOL)
-    if not (level and abs(T[2, 3]) < _TOL and np.allclose(T[3], (0, 0, 0, 1))):
-        raise InvalidSetting(f"{what} must lie on the floor (a yaw about z, z = 0), got\n{T}")
-    return T.copy()
-
-
-@dataclass(frozen=True, eq=False)
-class TaskMap:
-    """The TS-ITCM: feasible base cells of a task in the task frame, with scores.
-
-    Attributes:
-        step: cell size [m] in x, y and lift; rot_step: yaw cell size [rad].
-        lift_origin: lift [m] of ilift = 0.
-        cells: (N, 4) int64 (ix, iy, iyaw, ilift), sorted by `task_keys`.
-        score: (N,) merged score (eq. 9).
-        T_world_task: (4, 4) pose of the task frame in the world.
-        map_cells: number of cells of the ITCM it came from.
-    """
-
-    step: float
-    rot_step: float
-    lift_origin: float
-    cells: np.ndarray
-    score: np.ndarray
-    T_world_task: np.ndarray
-    map_cells: int
-
-    def __post_init__(self) -> None:
-        cells = readonly_copy(self.cells, np.int64).reshape(-1, 4)
-        if cells.shape[0] == 0 or np.shape(self.score) != (cells.shape[0],):
-            raise InvalidSetting(
-                f"a task map needs N ≥ 1 cells and N scores, got {cells.shape[0]} and "
-                f"{np.shape(self.score)}"
-            )
-        object.__setattr__(self, "cells", cells)
-        object.__setattr__(self, "score", readonly_copy(self.score, np.float64))
-        object.__setattr__(
-            self, "T_world_task", readonly_copy(check_floor_pose(self.T_world_task), float)
-        )
-
-    def __len__(self) -> int:
-        return int(self.cells.shape[0])
-
-    @property
-    def x(self) -> np.ndarray:
-        """(N,) base x [m] in the task frame."""
-        return self.cells[:, 0] * self.step
-
-    @property
-    def y(self) -> np.ndarray:
-        """(N,) base y [m] in the task frame."""
-        return self.cells[:, 1] * self.step
-
-    @property
-    def yaw(self) -> np.ndarray:
-        """(N,) base yaw [rad] in the task frame, in [-π, π)."""
-        return wrap_angle(self.cells[:, 2] * self.rot_step)
-
-    @property
-    def lift(self) -> np.ndarray:
-        """(N,) lift [m] of each cell."""
-        return self.lift_origin + self.cells[:, 3] * self.step
-
-    def pose(self, i: int) -> BasePose:
-        """Base pose of cell i in the task frame."""
-        return BasePose(
-            float(self.x[i]),
-            float(self.y[i]),
-            float(self.yaw[i]),
-            float(self.lift[i]),
-            float(self.score[i]),
-        )
-
-    @property
-    def best(self) -> BasePose:
-        """Highest-scoring base pose in the task frame (the first in key order on a tie)."""
-        return self.pose(int(np.argmax(self.score)))
-
-    @property
-    def worst(self) -> BasePose:
-        """Lowest-scoring base pose in the task frame ("ITCM-low")."""
-        return self.pose(int(np.argmin(self.score)))
-
-    @property
-    def best_world(self) -> BasePose:
-        """`best` in the world frame."""
-        return self.best.expressed_in(self.T_world_task)
-
-    @property
-    def worst_world(self) -> BasePose:
-        """`worst` in the world frame."""
-        return self.worst.expressed_in(self.T_world_task)
 
 
 def _indices(T_task_tcp: np.ndarray, task: Task) -> tuple[int, int, int, int]:
@@ -341,8 +109,8 @@ class _Placer:
             iy = np.rint(sn * self._ixy[:, 0] + cs * self._ixy[:, 1]).astype(np.int64)
             yaw = (self._iyaw + j) % self.bins
             keys = task_keys(np.column_stack([ix, iy, yaw, self._iz]))
-            cells = CellScores(*_max_per_key(keys, self._score))
-            ilift = (cells.keys & _MASK) - _OFFSET
+            cells = CellScores(*max_per_key(keys, self._score))
+            ilift = key_column(cells.keys, 3)
             box = np.zeros((2, 2), np.int64)
             if ix.size:
                 box = np.array([[ix.min(), iy.min()], [ix.max(), iy.max()]])
@@ -351,7 +119,7 @@ class _Placer:
 
     def shifted(self, cells: CellScores, box: np.ndarray, ix: int, iy: int) -> CellScores:
         """`cells` (index box (2, 2)) moved by (ix, iy) cells."""
-        if np.any(np.abs(box + np.array([ix, iy])) >= _OFFSET):
+        if np.any(np.abs(box + np.array([ix, iy])) >= OFFSET):
             raise InvalidSetting(
                 f"task pose at ({ix * self.step}, {iy * self.step}) m lies too far from the "
                 "task origin"
@@ -396,8 +164,8 @@ class _Placer:
                     f"{self.task.kind} task, {_where(self.task, i)}: no orientation has a base "
                     "cell that reaches both its grasp and its pre-grasp"
                 )
-            x = (here.keys[[0, -1]] >> (3 * _BITS)) - _OFFSET  # keys sort by x first
-            y = ((here.keys >> (2 * _BITS)) & _MASK) - _OFFSET
+            x = key_column(here.keys[[0, -1]], 0)  # keys sort by x first
+            y = key_column(here.keys, 1)
             self._positions[relative] = (here, np.array([[x[0], y.min()], [x[1], y.max()]]))
         here, box = self._positions[relative]
         return self.shifted(here, box, ox, oy)

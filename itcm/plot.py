@@ -20,8 +20,9 @@ from matplotlib.patches import Rectangle
 
 from itcm.atomic import atomic_path
 from itcm.map import ItcmMap
-from itcm.merge import BasePose, TaskMap
-from itcm.task import KeepOut, Task
+from itcm.task import Task
+from itcm.task_settings import KeepOut
+from itcm.taskmap import BasePose, TaskMap
 
 
 def _arrow(ax, pose: BasePose, length: float, **style) -> None:

@@ -36,7 +36,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
 
 import numpy as np
 
@@ -44,203 +43,11 @@ from itcm.arrays import readonly_copy
 from itcm.errors import InvalidSetting, NoFeasibleBase
 from itcm.grid import Grid
 from itcm.settings import from_dict, load_toml
+from itcm.task_paths import approach_hits_door, check_door, linear_offsets, wrist_hits_table
+from itcm.task_settings import TaskSettings
+from itcm.transforms import level_poses, wrap_angle, yaw_of
 
 _TOL = 1e-9
-
-
-def pose_xy_yaw(x: float, y: float, yaw: float, z: float = 0.0) -> np.ndarray:
-    """Homogeneous pose (4, 4) at (x, y, z) [m] rotated by yaw [rad] about z."""
-    T = np.eye(4)
-    c, s = math.cos(yaw), math.sin(yaw)
-    T[:2, :2] = [[c, -s], [s, c]]
-    T[:3, 3] = (x, y, z)
-    return T
-
-
-def wrap_angle(a: np.ndarray | float) -> np.ndarray:
-    """Angles wrapped to [-π, π) [rad]."""
-    return (np.asarray(a, float) + math.pi) % (2 * math.pi) - math.pi
-
-
-@dataclass(frozen=True)
-class PickAndPlaceSettings:
-    """Two TCP positions on the table edge.
-
-    Attributes:
-        pick_xy: pick position [m] in the task frame (the task frame's origin).
-        place_xy: place position [m] in the task frame; the paper's is 15 cm to the
-            robot's right along the table edge.
-    """
-
-    pick_xy: tuple[float, float] = (0.0, 0.0)
-    place_xy: tuple[float, float] = (0.0, -0.15)
-
-
-@dataclass(frozen=True)
-class LinearSettings:
-    """A straight path (a drawer, a slide).
-
-    The path is cut into at most `samples` equal intervals whose length is a multiple
-    of the grid step: spacing = step·⌈distance / (samples·step)⌉, and the positions are
-    ⌊distance / spacing⌋ + 1 points that far apart from `start_xy` (15 cm with 3 samples:
-    4 positions 5 cm apart; 20 cm with 3 samples: 3 positions 10 cm apart).
-
-    Attributes:
-        start_xy: first position [m] in the task frame.
-        heading_deg: direction of the path in the task frame [deg] (180: towards the
-            robot, as when pulling a drawer).
-        distance: path length [m].
-        samples: number of intervals at most (≥ 1).
-        start_deg, end_deg: the path's orientation at the first and the last position
-            [deg], linear in between; the task's `grasp_yaws_deg` are relative to it.
-    """
-
-    start_xy: tuple[float, float] = (0.0, 0.0)
-    heading_deg: float = 180.0
-    distance: float = 0.30
-    samples: int = 3
-    start_deg: float = 0.0
-    end_deg: float = 0.0
-
-
-@dataclass(frozen=True)
-class CurvedSettings:
-    """An arc about a vertical hinge axis (a door).
-
-    The handle (the TCP target) turns about the hinge at `radius`; its angle, the
-    direction from the hinge to the handle in the task frame, runs from `start_deg` to
-    `end_deg` in `samples` equal steps, and each sample is snapped to its nearest grid
-    point. The door leaf is a vertical segment parallel to that direction, lying
-    `handle_offset` behind the handle (on the side away from the robot) and reaching
-    `door_width` from the hinge axis. The robot and the handle are on the side of the
-    leaf given by n = side·Rz(π/2)·u (u: unit vector hinge → handle).
-
-    A grasp orientation is left out at a position when the gripper would pass through
-    the leaf: the segment from the TCP back along -approach over `gripper_length`
-    crosses the leaf segment (see `approach_hits_door`).
-
-    Attributes:
-        hinge_xy: hinge axis position [m] in the task frame.
-        radius: hinge-to-handle distance [m].
-        samples: number of positions (≥ 1).
-        start_deg, end_deg: handle angle at the first and last position [deg].
-        side: +1 or -1, which side of the leaf the robot is on (see above).
-        handle_offset: distance [m] of the handle in front of the leaf (> 0).
-        door_width: leaf width [m] from the hinge axis (≥ radius).
-        gripper_length: length [m] of the gripper and wrist behind the TCP.
-    """
-
-    hinge_xy: tuple[float, float] = (0.0, -0.40)
-    radius: float = 0.40
-    samples: int = 4
-    start_deg: float = 90.0
-    end_deg: float = 150.0
-    side: int = 1
-    handle_offset: float = 0.06
-    door_width: float = 0.45
-    gripper_length: float = 0.25
-
-
-@dataclass(frozen=True)
-class WorldPose:
-    """Pose of the task frame in the world, on the floor: (x, y) [m] and yaw [deg]."""
-
-    x: float = 0.0
-    y: float = 0.0
-    yaw_deg: float = 0.0
-
-    def matrix(self) -> np.ndarray:
-        """`T_world_task` (4, 4)."""
-        return pose_xy_yaw(self.x, self.y, math.radians(self.yaw_deg))
-
-
-@dataclass(frozen=True)
-class KeepOut:
-    """A table: a floor rectangle the base must not overlap, in the task frame [m].
-
-    With `top` (the table top's height [m]) it also blocks the arm: a grasp whose
-    wrist would pass over the rectangle lower than `top + wrist_radius` is left
-    out of the task (see `TaskSettings`).
-    """
-
-    xy_min: tuple[float, float]
-    xy_max: tuple[float, float]
-    top: float | None = None
-
-    def __post_init__(self) -> None:
-        if not (self.xy_min[0] < self.xy_max[0] and self.xy_min[1] < self.xy_max[1]):
-            raise InvalidSetting(
-                f"keep_out needs xy_min < xy_max, got {self.xy_min}, {self.xy_max}"
-            )
-
-    def covers(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """(…) whether points (x, y) lie over the rectangle."""
-        return (
-            (self.xy_min[0] <= x)
-            & (x <= self.xy_max[0])
-            & (self.xy_min[1] <= y)
-            & (y <= self.xy_max[1])
-        )
-
-    def clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """(N,) distance [m] of points (x, y) (N,) to the rectangle (0 inside)."""
-        dx = np.maximum.reduce([self.xy_min[0] - x, np.zeros_like(x), x - self.xy_max[0]])
-        dy = np.maximum.reduce([self.xy_min[1] - y, np.zeros_like(y), y - self.xy_max[1]])
-        return np.hypot(dx, dy)
-
-
-@dataclass(frozen=True)
-class TaskSettings:
-    """The `[task]` table of a scenario; the defaults are the paper's task.
-
-    Attributes:
-        kind: "pick_and_place", "linear" or "curved"; the sub-table of that name
-            holds its geometry.
-        height: TCP height [m] above the floor of every position.
-        grasp_yaws_deg: grasp orientations per position [deg] (see the module's
-            docstring: 0 frontal, 90 left, -90 right, 180 back). Task-frame yaws for
-            "pick_and_place" and "curved", relative to the path's orientation for
-            "linear".
-        pre_grasp_steps: pre-grasp distance in grid steps back along the approach
-            (0: no pre-grasp).
-        world: pose of the task frame in the world (identity: the testbed's world
-            frame is the task frame).
-        keep_out: floor rectangles (tables) the base footprint must not overlap;
-            those with a `top` also leave out grasps that would put the wrist on it.
-        base_radius: radius [m] of the base footprint (the PMB2 base: 0.27 m, plus
-            a margin).
-        wrist_offset, wrist_length: the part of the arm behind a level TCP that
-            stays at the TCP's height, from `wrist_offset` to `wrist_offset +
-            wrist_length` [m] back along the approach (the TIAGo's arm_tool_link and
-            wrist housing).
-        wrist_radius: the wrist's radius [m]: a grasp whose TCP lies less than this
-            above a table top must not have the wrist over the table.
-    """
-
-    kind: Literal["pick_and_place", "linear", "curved"] = "pick_and_place"
-    height: float = 0.41
-    grasp_yaws_deg: tuple[float, ...] = (0.0, 90.0, -90.0)
-    pre_grasp_steps: int = 1
-    pick_and_place: PickAndPlaceSettings = field(default_factory=PickAndPlaceSettings)
-    linear: LinearSettings = field(default_factory=LinearSettings)
-    curved: CurvedSettings = field(default_factory=CurvedSettings)
-    world: WorldPose = field(default_factory=WorldPose)
-    keep_out: tuple[KeepOut, ...] = ()
-    base_radius: float = 0.30
-    wrist_offset: float = 0.12
-    wrist_length: float = 0.15
-    wrist_radius: float = 0.06
-
-    def __post_init__(self) -> None:
-        for name in ("base_radius", "wrist_offset", "wrist_length", "wrist_radius"):
-            if not getattr(self, name) >= 0:
-                raise InvalidSetting(f"task.{name} must be ≥ 0 m, got {getattr(self, name)}")
-        if not (math.isfinite(self.height) and self.height > 0):
-            raise InvalidSetting(f"task.height must be > 0 m, got {self.height}")
-        if not self.grasp_yaws_deg:
-            raise InvalidSetting("task.grasp_yaws_deg must name at least one orientation")
-        if self.pre_grasp_steps < 0:
-            raise InvalidSetting(f"task.pre_grasp_steps must be ≥ 0, got {self.pre_grasp_steps}")
 
 
 def load_task_settings(path: str | Path) -> TaskSettings:
@@ -352,23 +159,13 @@ class Task:
         return float(e[:, :3].max()), float(e[:, 3].max())
 
 
-def _level_poses(xyz: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """Poses (N, 4, 4) at positions xyz (N, 3) [m] rotated by yaw (N,) [rad] about z."""
-    T = np.tile(np.eye(4), (yaw.shape[0], 1, 1))
-    T[:, 0, 0] = T[:, 1, 1] = np.cos(yaw)
-    T[:, 1, 0] = np.sin(yaw)
-    T[:, 0, 1] = -T[:, 1, 0]
-    T[:, :3, 3] = xyz
-    return T
-
-
 def _off_grid(grid: Grid, T: np.ndarray) -> np.ndarray:
     """(N,) True where pose T (N, 4, 4) is not a level pose on `grid`."""
     p = T[:, :3, 3].copy()
     p[:, 2] -= grid.z_origin
     p /= grid.step
-    yaw = np.arctan2(T[:, 1, 0], T[:, 0, 0]) / grid.rot_step
-    R = _level_poses(np.zeros((yaw.size, 3)), np.rint(yaw) * grid.rot_step)[:, :3, :3]
+    yaw = yaw_of(T) / grid.rot_step
+    R = level_poses(np.zeros((yaw.size, 3)), np.rint(yaw) * grid.rot_step)[:, :3, :3]
     bad = np.any(np.abs(p - np.rint(p)) > _TOL, axis=1)
     return bad | np.any(np.abs(T[:, :3, :3] - R) > _TOL, axis=(1, 2))
 
@@ -384,7 +181,7 @@ def _snap(grid: Grid, xyz: np.ndarray, yaw: np.ndarray) -> tuple[np.ndarray, np.
     q = np.rint(q / grid.step) * grid.step
     q[:, 2] += grid.z_origin
     a = np.rint(np.asarray(yaw, float) / grid.rot_step) * grid.rot_step
-    T = _level_poses(q, a)
+    T = level_poses(q, a)
     err = np.concatenate([q - xyz, wrap_angle(a - yaw)[:, None]], axis=1)
     return T, err
 
@@ -437,9 +234,7 @@ def task_from_targets(
             back = np.eye(4)
             back[0, 3] = -pre_grasp_steps * grid.step
             exact = T @ back
-            T_pre, pre_err = _snap(
-                tgrid, exact[:, :3, 3], np.arctan2(exact[:, 1, 0], exact[:, 0, 0])
-            )
+            T_pre, pre_err = _snap(tgrid, exact[:, :3, 3], yaw_of(exact))
         positions.append(
             TaskPosition(
                 target=target,
@@ -452,73 +247,6 @@ def task_from_targets(
             )
         )
     return Task(kind=kind, grid=tgrid, pre_grasp_steps=pre_grasp_steps, positions=tuple(positions))
-
-
-def linear_offsets(distance: float, samples: int, step: float) -> np.ndarray:
-    """Distances [m] (P,) of a linear path's positions from its start (see `LinearSettings`)."""
-    if not (math.isfinite(distance) and distance >= 0):
-        raise InvalidSetting(f"task.linear.distance must be ≥ 0 m, got {distance}")
-    if samples < 1:
-        raise InvalidSetting(f"task.linear.samples must be ≥ 1, got {samples}")
-    if distance == 0:
-        return np.zeros(1)
-    spacing = step * math.ceil(distance / (samples * step) - _TOL)
-    n = math.floor(distance / spacing + _TOL) + 1
-    return np.arange(n) * spacing
-
-
-def approach_hits_door(
-    handle_xy: np.ndarray, yaws: np.ndarray, angle: float, door: CurvedSettings
-) -> np.ndarray:
-    """(K,) True where approaching the handle at yaw [rad] would pass through the leaf.
-
-    With u the unit vector from the hinge to the handle at leaf angle `angle` [rad] and
-    n = side·Rz(π/2)·u the normal towards the robot, the handle lies at n-coordinate 0
-    and the leaf at n-coordinate -handle_offset, along-coordinate s ∈ [0, door_width]
-    (s of the handle = radius). The gripper occupies handle - t·a for t ∈ [0,
-    gripper_length], a = (cos yaw, sin yaw): it reaches the leaf's plane at
-    t = handle_offset / (a·n) when a·n > 0 (the gripper comes from behind the leaf) and
-    hits the leaf if that t is within its length and s = radius - t·(a·u) within the leaf.
-    """
-    u = np.array([math.cos(angle), math.sin(angle)])
-    n = door.side * np.array([-u[1], u[0]])
-    a = np.stack([np.cos(yaws), np.sin(yaws)], axis=-1)
-    an, au = a @ n, a @ u
-    behind = an > _TOL
-    t = np.where(behind, door.handle_offset / np.where(behind, an, 1.0), np.inf)
-    s = float(np.dot(np.asarray(handle_xy, float) - door.hinge_xy, u)) - t * au
-    return behind & (t <= door.gripper_length) & (s >= 0) & (s <= door.door_width)
-
-
-def _check_door(door: CurvedSettings) -> None:
-    if door.side not in (-1, 1):
-        raise InvalidSetting(f"task.curved.side must be +1 or -1, got {door.side}")
-    if door.samples < 1:
-        raise InvalidSetting(f"task.curved.samples must be ≥ 1, got {door.samples}")
-    if not (door.radius > 0 and door.handle_offset > 0 and door.gripper_length > 0):
-        raise InvalidSetting(
-            "task.curved radius, handle_offset and gripper_length must be > 0 m, got "
-            f"{door.radius}, {door.handle_offset}, {door.gripper_length}"
-        )
-    if door.door_width < door.radius:
-        raise InvalidSetting(
-            f"task.curved.door_width {door.door_width} m must be ≥ radius {door.radius} m"
-        )
-
-
-def wrist_hits_table(
-    target: np.ndarray, yaws: np.ndarray, settings: TaskSettings, samples: int = 16
-) -> np.ndarray:
-    """(K,) whether a level grasp at `target` (3,) [m] with approach yaws (K,) [rad]
-    would put the wrist on a table of `settings.keep_out` (one with a `top`)."""
-    hit = np.zeros(yaws.shape, bool)
-    back = settings.wrist_offset + np.linspace(0.0, settings.wrist_length, samples)
-    x = target[0] - np.cos(yaws)[:, None] * back
-    y = target[1] - np.sin(yaws)[:, None] * back
-    for table in settings.keep_out:
-        if table.top is not None and target[2] - table.top < settings.wrist_radius:
-            hit |= table.covers(x, y).any(axis=1)
-    return hit
 
 
 def make_task(settings: TaskSettings, grid: Grid) -> Task:
@@ -541,7 +269,7 @@ def make_task(settings: TaskSettings, grid: Grid) -> Task:
         yaws = [p + grasps for p in path]
     else:
         door = settings.curved
-        _check_door(door)
+        check_door(door)
         angles = np.radians(np.linspace(door.start_deg, door.end_deg, door.samples))
         u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
         targets = np.column_stack([door.hinge_xy + door.radius * u, np.full(angles.size, h)])

@@ -22,6 +22,7 @@ from itcm.robot import (
     TOOL_FRAME,
     RobotSettings,
 )
+from itcm.transforms import planar_inverse
 from sim.robot_spec import tiago_spec
 
 ASSETS = Path(__file__).resolve().parent.parent / "assets"
@@ -106,9 +107,7 @@ class SceneSettings:
 def base_pose_from_task(task_in_base: tuple[float, float, float]) -> tuple[float, float, float]:
     """World pose (x, y, yaw) of the base when the task (world) frame is at
     `task_in_base` = (x [m], y [m], yaw [rad]) in `base_footprint`."""
-    x, y, yaw = task_in_base
-    c, s = math.cos(yaw), math.sin(yaw)
-    return (-(c * x + s * y), -(-s * x + c * y), -yaw)
+    return planar_inverse(task_in_base)
 
 
 def check_base_pose(pose: tuple[float, float, float], base_range: float) -> None:

@@ -2,25 +2,19 @@
 
 from __future__ import annotations
 
-import itertools
 import math
 
 import numpy as np
 import pytest
 
+from itcm.cellset import CellScores
 from itcm.errors import GridMismatch, InvalidSetting, NoFeasibleBase
 from itcm.grid import Grid
 from itcm.map import ItcmMap
-from itcm.merge import (
-    CellScores,
-    intersect,
-    merge_task,
-    task_keys,
-    task_unkeys,
-    transform_map,
-    union,
-)
-from itcm.task import KeepOut, TaskSettings, make_task, pose_xy_yaw, task_from_targets
+from itcm.merge import merge_task, transform_map
+from itcm.task import make_task, task_from_targets
+from itcm.task_settings import KeepOut, TaskSettings
+from itcm.transforms import pose_xy_yaw
 from tests.maps import GRID, level_map, ring_cells
 
 STEP, ROT = 0.05, math.pi / 8
@@ -36,76 +30,6 @@ def _task(points, yaws_deg, pre: int = 0, height: float = 0.41):
     )
     yaws = [np.radians(np.atleast_1d(y)) for y in yaws_deg]
     return task_from_targets(targets, yaws, GRID, height, pre_grasp_steps=pre)
-
-
-def _parts(rng, n: int, size: int = 60) -> list[CellScores]:
-    out = []
-    for _ in range(n):
-        cells = rng.integers(-4, 5, (size, 4))
-        cells[:, 2] %= 16
-        out.append(CellScores.from_cells(cells, rng.random(size)))
-    return out
-
-
-def _as_dict(c: CellScores) -> dict[int, float]:
-    return dict(zip(c.keys.tolist(), c.score.tolist(), strict=True))
-
-
-def _same(a: CellScores, b: CellScores) -> bool:
-    return np.array_equal(a.keys, b.keys) and np.array_equal(a.score, b.score)
-
-
-def test_keys_round_trip_and_are_linear():
-    rng = np.random.default_rng(0)
-    cells = rng.integers(-1000, 1000, (200, 4))
-    np.testing.assert_array_equal(task_unkeys(task_keys(cells)), cells)
-    shift = np.array([7, -3, 0, 2])
-    offset = task_keys([shift])[0] - task_keys([[0, 0, 0, 0]])[0]
-    assert np.all(task_keys(cells + shift) - task_keys(cells) == offset)
-    order = np.lexsort(cells.T[::-1])
-    assert np.all(np.diff(task_keys(cells[order])) >= 0)
-    with pytest.raises(InvalidSetting, match="beyond"):
-        task_keys([[20000, 0, 0, 0]])
-
-
-def test_intersection_keeps_common_cells_with_the_min():
-    a = CellScores.from_cells([[0, 0, 0, 0], [1, 0, 0, 0], [2, 0, 3, 0]], [0.9, 0.2, 0.5])
-    b = CellScores.from_cells([[1, 0, 0, 0], [2, 0, 3, 0], [5, 5, 5, 5]], [0.7, 0.6, 0.1])
-    r = intersect(a, b)
-    np.testing.assert_array_equal(r.cells, [[1, 0, 0, 0], [2, 0, 3, 0]])
-    np.testing.assert_array_equal(r.score, [0.2, 0.5])
-
-
-def test_union_keeps_all_cells_with_the_max():
-    a = CellScores.from_cells([[0, 0, 0, 0], [1, 0, 0, 0]], [0.9, 0.2])
-    b = CellScores.from_cells([[1, 0, 0, 0], [-1, 2, 0, 1]], [0.7, 0.1])
-    r = union(a, b)
-    np.testing.assert_array_equal(r.cells, [[-1, 2, 0, 1], [0, 0, 0, 0], [1, 0, 0, 0]])
-    np.testing.assert_array_equal(r.score, [0.1, 0.9, 0.7])
-
-
-def test_repeated_cells_keep_the_max():
-    c = CellScores.from_cells([[1, 1, 1, 1], [0, 0, 0, 0], [1, 1, 1, 1]], [0.3, 0.5, 0.8])
-    np.testing.assert_array_equal(c.cells, [[0, 0, 0, 0], [1, 1, 1, 1]])
-    np.testing.assert_array_equal(c.score, [0.5, 0.8])
-    with pytest.raises(InvalidSetting, match="increasing"):
-        CellScores(np.array([3, 1]), np.array([0.1, 0.2]))
-
-
-def test_merge_laws_order_and_idempotence():
-    rng = np.random.default_rng(1)
-    parts = _parts(rng, 3)
-    for op in (intersect, union):
-        results = [op(*p) for p in itertools.permutations(parts)]
-        assert all(_same(results[0], r) for r in results[1:])
-        assert _same(op(op(parts[0], parts[1]), parts[2]), op(parts[0], op(parts[1], parts[2])))
-        assert _same(op(parts[0], parts[0]), parts[0])
-        assert _same(op(parts[0]), parts[0])
-    a, b = _as_dict(parts[0]), _as_dict(parts[1])
-    assert _as_dict(intersect(parts[0], parts[1])) == {k: min(a[k], b[k]) for k in a if k in b}
-    expect = {k: max(a.get(k, -1.0), b.get(k, -1.0)) for k in a | b}
-    assert _as_dict(union(parts[0], parts[1])) == expect
-    assert len(intersect(parts[0], parts[1])) < min(len(parts[0]), len(parts[1]))
 
 
 def test_one_cell_moved_by_a_task_pose_is_the_base_pose_by_hand():
@@ -231,7 +155,6 @@ def test_pre_grasp_intersection_and_orientation_union():
 
 
 def test_positions_without_a_common_base_name_the_position():
-    rng = np.random.default_rng(2)
     itcm = _map([[-8, 0, 0, 0, 0, 0], [-9, 0, 0, 0, 0, 0]], [0.9, 0.4])
     with pytest.raises(NoFeasibleBase, match=r"position 1 at \(1\.000, 0\.000, 0\.410\)") as err:
         merge_task(itcm, _task([(0, 0), (1.0, 0.0)], [0, 0]))
@@ -240,7 +163,6 @@ def test_positions_without_a_common_base_name_the_position():
     for yaws in ([0], [0, 90]):
         with pytest.raises(NoFeasibleBase, match=r"position 0.*both its grasp and its pre-grasp"):
             merge_task(lone, _task([(0, 0)], [yaws], pre=1))
-    assert len(union(CellScores.from_cells(np.zeros((0, 4)), []), intersect(*_parts(rng, 1)))) > 0
 
 
 def test_paper_task_on_a_synthetic_map():

@@ -8,7 +8,8 @@ import numpy as np
 from itcm.map import ItcmMap
 from itcm.merge import merge_task
 from itcm.plot import plot_map, plot_task_map
-from itcm.task import TaskSettings, make_task
+from itcm.task import make_task
+from itcm.task_settings import TaskSettings
 from tests.maps import GRID, level_map, ring_cells
 
 

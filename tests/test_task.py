@@ -10,18 +10,10 @@ import pytest
 
 from itcm.errors import InvalidSetting, NoFeasibleBase
 from itcm.grid import Grid
-from itcm.task import (
-    CurvedSettings,
-    KeepOut,
-    LinearSettings,
-    TaskSettings,
-    approach_hits_door,
-    load_task_settings,
-    make_task,
-    pose_xy_yaw,
-    task_from_targets,
-    wrist_hits_table,
-)
+from itcm.task import load_task_settings, make_task, task_from_targets
+from itcm.task_paths import wrist_hits_table
+from itcm.task_settings import CurvedSettings, KeepOut, LinearSettings, TaskSettings
+from itcm.transforms import pose_xy_yaw
 from tests.paths import SCENARIOS
 
 GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)
@@ -108,30 +100,6 @@ def test_task_height_is_a_layer_of_the_task_grid():
     assert task.grid.z_origin == 0.43
     assert task.grid.step == GRID.step and task.grid.rot_step == GRID.rot_step
     assert np.all(task.poses()[:, 2, 3] == 0.43)
-
-
-def test_door_approaches_through_the_leaf_are_hits():
-    door = CurvedSettings()
-    yaws = np.radians([0.0, 90.0, 180.0, -90.0])
-    closed = np.radians(90.0)  # leaf along +y, hinge at (0, -0.40), robot on the -x side
-    np.testing.assert_array_equal(
-        approach_hits_door(np.zeros(2), yaws, closed, door), [False, False, True, False]
-    )
-    open_ = np.radians(150.0)
-    handle = np.asarray(door.hinge_xy) + door.radius * np.array([math.cos(open_), math.sin(open_)])
-    np.testing.assert_array_equal(
-        approach_hits_door(handle, yaws, open_, door), [False, False, True, True]
-    )
-    # from behind but past the free edge of a leaf that ends at the handle: no hit
-    edge = CurvedSettings(door_width=door.radius)
-    assert not approach_hits_door(np.zeros(2), np.radians([-135.0]), closed, edge)[0]
-    # a gripper shorter than the handle's offset does not reach the leaf
-    short = CurvedSettings(gripper_length=0.05)
-    assert not approach_hits_door(np.zeros(2), np.radians([180.0]), closed, short)[0]
-    flipped = CurvedSettings(side=-1)
-    np.testing.assert_array_equal(
-        approach_hits_door(np.zeros(2), yaws, closed, flipped), [True, False, False, False]
-    )
 
 
 def test_door_task_leaves_out_colliding_orientations():

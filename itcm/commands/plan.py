@@ -24,10 +24,12 @@ from itcm.atomic import atomic_path
 from itcm.commands.build import load_robot
 from itcm.map import ItcmMap
 from itcm.mapfile import load_map
-from itcm.merge import LIFT_LIMITS, BasePose, TaskMap, plan
+from itcm.merge import LIFT_LIMITS, plan
 from itcm.plot import plot_task_map
 from itcm.robot import TiagoKinematics
-from itcm.task import Task, TaskSettings, load_task_settings
+from itcm.task import Task, load_task_settings
+from itcm.task_settings import TaskSettings
+from itcm.taskmap import BasePose, TaskMap
 
 
 def _pose_line(name: str, pose: BasePose) -> str:
