@@ -7,11 +7,14 @@ import math
 import numpy as np
 import pytest
 
+from itcm.build_settings import BuildSettings
+from itcm.builder import build_map
 from itcm.cellset import CellScores
 from itcm.errors import GridMismatch, InvalidSetting, NoFeasibleBase
 from itcm.grid import Grid
 from itcm.map import ItcmMap
-from itcm.merge import merge_task, transform_map
+from itcm.merge import merge_task, plan, transform_map
+from itcm.robot import TCP_FRAME
 from itcm.task import make_task, task_from_targets
 from itcm.task_settings import KeepOut, TaskSettings
 from itcm.transforms import pose_xy_yaw
@@ -212,3 +215,55 @@ def test_task_on_another_grid_is_refused():
     task = make_task(TaskSettings(), coarse)
     with pytest.raises(GridMismatch, match=r"step 0\.1"):
         merge_task(itcm, task)
+
+
+def _level_samples(kin, rng, n, lift, height=0.41, tilt=0.0):
+    """About n in-limit arm samples at `lift` [m] whose TCP lies at `height` [m] and is
+    tilted by `tilt` [rad] about a random horizontal axis: random starts pulled there
+    by damped least squares on the TCP's height and z axis (rows v_z, ω_x, ω_y)."""
+    q = rng.uniform(kin.arm_lower, kin.arm_upper, (3 * n, 7))
+    phi = rng.uniform(-math.pi, math.pi, 3 * n)
+    goal_z = np.c_[
+        np.sin(tilt) * np.cos(phi), np.sin(tilt) * np.sin(phi), np.full(3 * n, math.cos(tilt))
+    ]
+    for _ in range(40):
+        T = kin.fk(TCP_FRAME, q, lift)
+        w = np.cross(T[:, :3, 2], goal_z)  # turns the TCP's z axis onto the goal
+        e = np.c_[height - T[:, 2, 3], w[:, :2]]
+        J = kin.arm_jacobian(q, TCP_FRAME, lift)[:, [2, 3, 4], :]
+        JJt = J @ np.swapaxes(J, 1, 2) + 1e-4 * np.eye(3)
+        q = q + np.einsum("nji,nj->ni", J, np.linalg.solve(JJt, e[..., None])[..., 0])
+        q = np.clip(q, kin.arm_lower, kin.arm_upper)
+    T = kin.fk(TCP_FRAME, q, lift)
+    got = np.arccos(np.clip(np.einsum("ni,ni->n", T[:, :3, 2], goal_z), -1, 1))
+    ok = (np.abs(T[:, 2, 3] - height) < 0.01) & (got < math.radians(0.5))
+    assert ok.sum() >= n // 2
+    return q[ok][:n], np.full(min(n, int(ok.sum())), lift)
+
+
+def test_every_ts_itcm_lift_is_a_recorded_lift(kin):
+    """Level recordings at lifts 0.03 and 0.13 m (and samples tilted 13°, beyond the
+    level bin of 11.25° though roll and pitch may each be within it, at a lift 0.23 m
+    never recorded level): every TS-ITCM lift of the paper's
+    task lies within half a step of a recorded lift, and each recording's cells
+    give its own lift."""
+    rng = np.random.default_rng(11)
+    parts = [_level_samples(kin, rng, 1500, lift) for lift in (0.03, 0.13)]
+    tilted = _level_samples(kin, rng, 600, 0.23, tilt=math.radians(13.0))
+    q = np.concatenate([p[0] for p in parts] + [tilted[0]])
+    lift = np.concatenate([p[1] for p in parts] + [tilted[1]])
+    itcm = build_map(q, lift, kin, BuildSettings(), reference_lift=0.03)
+    settings = TaskSettings(keep_out=())
+    _, tm = plan(itcm, settings)
+    recorded = np.array([0.03, 0.13])
+    gap = np.abs(tm.lift[:, None] - recorded[None]).min(axis=1)
+    assert len(tm) > 20 and gap.max() <= itcm.grid.step / 2 + 1e-9
+    assert set(np.round(tm.lift, 6)) == {0.03, 0.13}  # both recordings, kept apart
+    # A map of each lift alone: its TS-ITCM has that lift in ≥ 95 % of its cells.
+    for (q_one, lift_one), value in zip(parts, recorded, strict=True):
+        _, one = plan(build_map(q_one, lift_one, kin), settings)
+        assert np.mean(np.abs(one.lift - value) < 1e-6) >= 0.95
+    # The tilted samples land in no level cell.
+    only_tilted = build_map(*tilted, kin)
+    level = (only_tilted.cells[:, 3] == 0) & (only_tilted.cells[:, 4] == 0)
+    assert len(only_tilted) > 100 and not level.any()
