@@ -110,6 +110,25 @@ class WorldPose:
 
 
 @dataclass(frozen=True)
+class FrameInBase:
+    """The task frame seen from `base_footprint` (the thesis' Table 1 convention):
+    x [m] forward, y [m] to the left, theta [deg] the task frame's x axis from the
+    base's. The default is the Expert condition of SPEC §6 (an experienced operator
+    drove there: x = 0.88 m, y = 0.20 m, θ = 2.9°)."""
+
+    x: float = 0.88
+    y: float = 0.20
+    theta_deg: float = 2.9
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "theta_deg"):
+            if not math.isfinite(getattr(self, name)):
+                raise InvalidSetting(
+                    f"task.expert.{name} must be finite, got {getattr(self, name)}"
+                )
+
+
+@dataclass(frozen=True)
 class KeepOut:
     """A table: a floor rectangle the base must not overlap, in the task frame [m].
 
@@ -160,6 +179,8 @@ class TaskSettings:
             (0: no pre-grasp).
         world: pose of the task frame in the world (identity: the testbed's world
             frame is the task frame).
+        expert: the Expert condition's base pose, as the task frame seen from the
+            base; `itcm plan` reports how far the best and worst poses lie from it.
         keep_out: floor rectangles (tables) the base footprint must not overlap;
             those with a `top` also leave out grasps that would put the wrist on it.
         base_radius: radius [m] of the base footprint (the PMB2 base: 0.27 m, plus
@@ -180,6 +201,7 @@ class TaskSettings:
     linear: LinearSettings = field(default_factory=LinearSettings)
     curved: CurvedSettings = field(default_factory=CurvedSettings)
     world: WorldPose = field(default_factory=WorldPose)
+    expert: FrameInBase = field(default_factory=FrameInBase)
     keep_out: tuple[KeepOut, ...] = ()
     base_radius: float = 0.30
     wrist_offset: float = 0.12

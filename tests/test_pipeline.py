@@ -33,7 +33,7 @@ def planned(sweep_bags, kin):
 def test_the_paper_task_has_feasible_base_poses(planned):
     itcm, task, task_map = planned
     assert len(itcm) > 1000
-    assert len(task.positions) == 2 and task.n_poses == 4  # frontal grasps (the table)
+    assert len(task.positions) == 2 and task.n_poses == 12  # frontal, left, right
     assert 0 < len(task_map) < len(itcm)
     best, worst = task_map.best, task_map.worst
     assert best.score > worst.score

@@ -16,6 +16,7 @@ from itcm.mapfile import save_map
 from itcm.merge import merge_task, plan
 from itcm.robot import TiagoKinematics
 from itcm.task import load_task_settings
+from itcm.transforms import pose_xy_yaw
 from tests.maps import level_map, ring_cells
 from tests.paths import SCENARIOS
 
@@ -50,7 +51,19 @@ def test_plan_prints_and_writes_the_result(tmp_path, capsys):
     assert data["ts_itcm"]["best"]["task"] == pytest.approx(tm.best.as_dict())
     world = data["ts_itcm"]["best"]["world"]
     assert world["x"] == pytest.approx(tm.best.x + 1.5) and world["y"] == pytest.approx(tm.best.y)
-    assert data["task"]["n_poses"] == 4 and data["map"]["cells"] == len(itcm)
+    assert data["task"]["n_poses"] == 12 and data["map"]["cells"] == len(itcm)
+    # Table 1: the task frame seen from the best base, and the Expert's offset.
+    row = data["ts_itcm"]["best"]["table1"]
+    T = pose_xy_yaw(tm.best.x, tm.best.y, tm.best.yaw) @ pose_xy_yaw(
+        row["x"], row["y"], math.radians(row["theta_deg"])
+    )
+    np.testing.assert_allclose(T, np.eye(4), atol=1e-9)
+    e = math.radians(2.9)  # the Expert: task frame at (0.88, 0.20, 2.9°) from its base
+    ex, ey = -(math.cos(e) * 0.88 + math.sin(e) * 0.20), math.sin(e) * 0.88 - math.cos(e) * 0.20
+    assert row["from_expert_m"] == pytest.approx(math.hypot(tm.best.x - ex, tm.best.y - ey))
+    turn = math.degrees(math.remainder(tm.best.yaw + e, 2 * math.pi))
+    assert row["from_expert_deg"] == pytest.approx(turn)
+    assert "task frame from the base" in out and "from Expert" in out
 
 
 def test_plan_without_a_common_base_is_a_clear_error(tmp_path, capsys):

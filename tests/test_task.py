@@ -164,10 +164,17 @@ def test_loader_reads_only_the_task_table(tmp_path):
 
 
 def test_scenarios_make_their_tasks():
-    pp = make_task(load_task_settings(SCENARIOS / "pick_and_place.toml"), GRID)
+    settings = load_task_settings(SCENARIOS / "pick_and_place.toml")
+    pp = make_task(settings, GRID)
+    # The thesis' task: frontal, left and right grasps with pre-grasps at two positions.
+    assert pp.n_poses == 12 and pp.positions[1].T_task_tcp[0, 1, 3] == pytest.approx(-0.15)
+    assert all(p.left_out_yaws.size == 0 for p in pp.positions)
+    assert settings.keep_out and settings.keep_out[0].top is None  # the base stays off it
+    assert (settings.expert.x, settings.expert.y, settings.expert.theta_deg) == (0.88, 0.2, 2.9)
+    aware = make_task(load_task_settings(SCENARIOS / "pick_and_place_table_aware.toml"), GRID)
     # The testbed's table leaves the frontal grasp only (the side grasps' wrist is on it).
-    assert pp.n_poses == 4 and pp.positions[1].T_task_tcp[0, 1, 3] == pytest.approx(-0.15)
-    for position in pp.positions:
+    assert aware.n_poses == 4
+    for position in aware.positions:
         np.testing.assert_allclose(np.sort(position.left_out_yaws), np.radians([-90.0, 90.0]))
     door = make_task(load_task_settings(SCENARIOS / "door.toml"), GRID)
     assert len(door.positions) == 4

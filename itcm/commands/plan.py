@@ -5,9 +5,11 @@
 Reads the scenario's `[task]` table (with its `[task.world]` pose of the task frame),
 the map with `itcm.mapfile.load_map` (refused if it belongs to another robot than the
 scenario's `[robot]`), merges the TS-ITCM, prints the best and worst
-base pose in the task frame and in the world, and writes a top-down PNG and a JSON
-of the result (both atomically; by default beside the map, named after the map and
-the scenario).
+base pose in the task frame and in the world, and also as the task frame seen from
+the base (x forward, y left, θ: the thesis' Table 1) with the distance and turn of
+each from the Expert pose (`[task.expert]`, SPEC §6), and writes a top-down PNG and
+a JSON of the result (both atomically; by default beside the map, named after the
+map and the scenario).
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from itcm.plot import plot_task_map
 from itcm.robot import TiagoKinematics
 from itcm.task import Task, load_task_settings
 from itcm.task_settings import TaskSettings
-from itcm.taskmap import BasePose, TaskMap
+from itcm.taskmap import BasePose, TaskMap, base_from_frame_in_base
 
 
 def _pose_line(name: str, pose: BasePose) -> str:
@@ -39,10 +41,40 @@ def _pose_line(name: str, pose: BasePose) -> str:
     )
 
 
-def summary(itcm_map: ItcmMap, task: Task, tm: TaskMap) -> str:
+def expert_pose(settings: TaskSettings) -> BasePose:
+    """The Expert condition's base pose in the task frame (lift and score 0: unknown)."""
+    e = settings.expert
+    return base_from_frame_in_base(e.x, e.y, math.radians(e.theta_deg))
+
+
+def table1(pose: BasePose, expert: BasePose) -> dict[str, float]:
+    """`pose` as the thesis' Table 1 has it: the task frame seen from the base (x
+    forward, y left [m], theta_deg), and distance [m] and turn [deg] from the Expert."""
+    x, y, theta = pose.frame_in_base()
+    distance, turn = pose.offset_from(expert)
+    return {
+        "x": x,
+        "y": y,
+        "theta_deg": math.degrees(theta),
+        "from_expert_m": distance,
+        "from_expert_deg": math.degrees(turn),
+    }
+
+
+def _table1_line(name: str, row: dict[str, float]) -> str:
+    return (
+        f"{name:<14} task frame from the base: x {row['x']:+.3f} m  y {row['y']:+.3f} m  "
+        f"θ {row['theta_deg']:+7.2f} deg;  from Expert {row['from_expert_m']:.3f} m, "
+        f"{row['from_expert_deg']:+.1f} deg"
+    )
+
+
+def summary(itcm_map: ItcmMap, task: Task, tm: TaskMap, settings: TaskSettings) -> str:
     """Lines for a person: the map, the task, the TS-ITCM and its best and worst pose."""
     lo, hi = itcm_map.extent()
     dxyz, dyaw = task.max_snap_error()
+    expert = expert_pose(settings)
+    lifts = ", ".join(f"{v:.3f}" for v in np.unique(tm.lift.round(6)))
     return "\n".join(
         [
             f"map: {len(itcm_map)} cells ({itcm_map.meta.kind}, TCP height "
@@ -57,11 +89,17 @@ def summary(itcm_map: ItcmMap, task: Task, tm: TaskMap) -> str:
                 for i, p in enumerate(task.positions)
                 if p.left_out_yaws.size
             ],
-            f"TS-ITCM: {len(tm)} base cells",
+            f"TS-ITCM: {len(tm)} base cells, lifts {lifts} m",
             _pose_line("best (task)", tm.best),
             _pose_line("best (world)", tm.best_world),
+            _table1_line("best", table1(tm.best, expert)),
             _pose_line("worst (task)", tm.worst),
             _pose_line("worst (world)", tm.worst_world),
+            _table1_line("worst", table1(tm.worst, expert)),
+            f"{'Expert (task)':<14} x {expert.x:+.3f} m  y {expert.y:+.3f} m  yaw "
+            f"{math.degrees(expert.yaw):+7.2f} deg  (task frame from the base: x "
+            f"{settings.expert.x:+.3f} m  y {settings.expert.y:+.3f} m  θ "
+            f"{settings.expert.theta_deg:+.2f} deg)",
         ]
     )
 
@@ -108,6 +146,7 @@ def result_json(
 ) -> dict[str, Any]:
     """The plan as plain JSON values (frames named, lengths [m], angles [rad] unless _deg)."""
     lo, hi = itcm_map.extent()
+    expert = expert_pose(settings)
     return {
         "scenario": str(scenario),
         "map": {
@@ -123,8 +162,24 @@ def result_json(
         "T_world_task": tm.T_world_task.tolist(),
         "ts_itcm": {
             "cells": len(tm),
-            "best": {"task": tm.best.as_dict(), "world": tm.best_world.as_dict()},
-            "worst": {"task": tm.worst.as_dict(), "world": tm.worst_world.as_dict()},
+            "best": {
+                "task": tm.best.as_dict(),
+                "world": tm.best_world.as_dict(),
+                "table1": table1(tm.best, expert),
+            },
+            "worst": {
+                "task": tm.worst.as_dict(),
+                "world": tm.worst_world.as_dict(),
+                "table1": table1(tm.worst, expert),
+            },
+            "expert": {
+                "task": {k: v for k, v in expert.as_dict().items() if k not in ("lift", "score")},
+                "table1": {
+                    "x": settings.expert.x,
+                    "y": settings.expert.y,
+                    "theta_deg": settings.expert.theta_deg,
+                },
+            },
             "base_poses_task_frame": {
                 "x": tm.x.round(9).tolist(),
                 "y": tm.y.round(9).tolist(),
@@ -150,7 +205,7 @@ def run_plan(args: argparse.Namespace) -> int:
     data["png"] = str(png)
     with atomic_path(out, suffix=".json") as tmp:
         tmp.write_text(json.dumps(data, indent=1) + "\n")
-    print(summary(itcm_map, task, tm))
+    print(summary(itcm_map, task, tm, settings))
     print(f"wrote {png} and {out}")
     return 0
 
