@@ -79,9 +79,10 @@ def test_build_command_writes_the_map_png_and_text(kin, rng, tmp_path, capsys):
     scores = np.loadtxt(text)[:, 0]
     np.testing.assert_array_equal(scores, m.score)
 
-    export_text = tmp_path / "again.txt"
-    assert main(["export", str(out), "--text", str(export_text)]) == 0
+    export_text, slices = tmp_path / "again.txt", tmp_path / "slices.png"
+    assert main(["export", str(out), "--text", str(export_text), "--slices", str(slices)]) == 0
     assert export_text.read_text() == text.read_text()
+    assert slices.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_build_keeps_recordings_at_two_lifts_apart_and_reports_each(kin, rng, tmp_path, capsys):

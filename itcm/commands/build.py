@@ -1,7 +1,7 @@
 """`itcm build`: recordings → ITCM file; `itcm export`: a map file → text and PNG.
 
-    itcm build BAGS... --out MAP [--scenario FILE] [--png PATH] [--text PATH]
-    itcm export MAP [--text PATH] [--png PATH]
+    itcm build BAGS... --out MAP [--scenario FILE] [--png PATH] [--slices PATH] [--text PATH]
+    itcm export MAP [--text PATH] [--png PATH] [--slices PATH]
 
 A scenario file's `[build]` table sets `BuildSettings`, its `[robot]` table
 `RobotSettings`. Every output is written atomically, and only after the whole map
@@ -25,7 +25,7 @@ from itcm.errors import InvalidSetting
 from itcm.lifts import file_lifts
 from itcm.map import ItcmMap
 from itcm.mapfile import export_text, load_map, save_map
-from itcm.plot import plot_map
+from itcm.plot import plot_map, plot_map_slices
 from itcm.recording import expand_paths, load_recording
 from itcm.robot import RobotSettings, TiagoKinematics
 from itcm.selection import cell_offsets
@@ -94,6 +94,7 @@ def build_and_write(
     png: str | Path | None = None,
     text: str | Path | None = None,
     reference_lift: float | None = None,
+    slices: str | Path | None = None,
 ) -> tuple[ItcmMap, float]:
     """Build the map of samples (see `build_map`), then write `out` and the extras.
 
@@ -109,6 +110,8 @@ def build_and_write(
         export_text(itcm_map, text)
     if png:
         plot_map(itcm_map, png)
+    if slices:
+        plot_map_slices(itcm_map, slices)
     return itcm_map, seconds
 
 
@@ -137,19 +140,22 @@ def run_build(args: argparse.Namespace) -> int:
         args.png,
         args.text,
         reference_lift,
+        args.slices,
     )
     print(summary(itcm_map, seconds))
     return 0
 
 
 def run_export(args: argparse.Namespace) -> int:
-    if not (args.text or args.png):
-        raise InvalidSetting("give --text PATH and/or --png PATH")
+    if not (args.text or args.png or args.slices):
+        raise InvalidSetting("give --text PATH, --png PATH and/or --slices PATH")
     itcm_map = load_map(args.map)
     if args.text:
         export_text(itcm_map, args.text)
     if args.png:
         plot_map(itcm_map, args.png)
+    if args.slices:
+        plot_map_slices(itcm_map, args.slices)
     print(summary(itcm_map))
     return 0
 
@@ -164,6 +170,7 @@ def add_build_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, metavar="MAP", help="map file to write (.npz)")
     p.add_argument("--scenario", metavar="FILE", help="scenario TOML ([build], [robot])")
     p.add_argument("--png", metavar="PATH", help="also write a top-down picture")
+    p.add_argument("--slices", metavar="PATH", help="also write one slice per grasp yaw (PNG)")
     p.add_argument("--text", metavar="PATH", help="also write the thesis' text format")
     p.set_defaults(func=run_build)
 
@@ -177,4 +184,5 @@ def add_export_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("map", metavar="MAP", help="map file written by `itcm build`")
     p.add_argument("--text", metavar="PATH", help="text map to write")
     p.add_argument("--png", metavar="PATH", help="picture to write")
+    p.add_argument("--slices", metavar="PATH", help="one slice per grasp yaw to write (PNG)")
     p.set_defaults(func=run_export)
