@@ -64,7 +64,12 @@ def task_map_figure(
     FigureCanvasAgg(fig)
     step = task_map.step
     lifts = np.unique(np.round(task_map.lift, 9))
-    axes = fig.subplots(1, lifts.size, sharex=True, sharey=True, squeeze=False)[0]
+    cols = min(lifts.size, 2)
+    rows = math.ceil(lifts.size / cols)
+    grid = fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False).ravel()
+    for ax in grid[lifts.size :]:
+        ax.set_visible(False)
+    axes = grid[: lifts.size]
     lo, hi = float(task_map.score.min()), float(task_map.score.max())
     norm = Normalize(vmin=lo, vmax=hi if hi > lo else lo + 1e-9)
     best, worst = task_map.best, task_map.worst
@@ -98,9 +103,10 @@ def task_map_figure(
                 _arrow(ax, pose, 3 * step, color=colour)
         ax.set_title(f"lift {lift:.3f} m: {here.size} cells", fontsize=9)
         ax.set_aspect("equal")
-        ax.set_xlabel("x [m] (task frame)")
         ax.grid(True, lw=0.3, alpha=0.5)
-    axes[0].set_ylabel("y [m] (task frame)")
+    for ax in axes:
+        ax.set_xlabel("x [m] (task frame)", fontsize=9)
+        ax.set_ylabel("y [m] (task frame)", fontsize=9)
     xs = [task_map.x, task.poses()[:, 0, 3]]
     ys = [task_map.y, task.poses()[:, 1, 3]]
     for box in keep_out:
@@ -110,7 +116,12 @@ def task_map_figure(
     pad = 2 * step
     axes[0].set_xlim(xs.min() - pad, xs.max() + pad)
     axes[0].set_ylim(ys.min() - pad, ys.max() + pad)
-    fig.colorbar(ScalarMappable(norm=norm, cmap="viridis"), ax=axes, label="TS-ITCM score")
+    fig.colorbar(
+        ScalarMappable(norm=norm, cmap="viridis"),
+        ax=axes.tolist(),
+        label="TS-ITCM score",
+        shrink=0.8,
+    )
     handles: dict[str, object] = {}
     for ax in axes:
         for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
@@ -217,10 +228,11 @@ def map_slices_figure(itcm_map: ItcmMap, dpi: int = 100) -> Figure:
             "", xy=(0.15, 0.0), xytext=(0.0, 0.0), arrowprops={"arrowstyle": "-|>", "color": "red"}
         )
         heading = -j * g.rot_step  # the base's x axis in the TCP frame
+        corner = np.array([-0.75 * span, 0.75 * span])
         ax.annotate(
             "",
-            xy=(0.65 * span * math.cos(heading) - 0.8 * span, 0.8 * span),
-            xytext=(-0.8 * span, 0.8 * span),
+            xy=corner + 0.2 * span * np.array([math.cos(heading), math.sin(heading)]),
+            xytext=corner,
             arrowprops={"arrowstyle": "-|>", "color": "0.3"},
         )
         ax.set_title(f"grasp yaw {grasp:+.1f}°: {here.size} cells", fontsize=8)
