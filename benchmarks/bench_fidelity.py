@@ -17,7 +17,9 @@ for the map built with each nearest-sample rule (`[build] nearest`):
   the thesis' literal rule.
 
 Target (issue 8): ≥ 95 % of the TS-ITCM cells of the default task at a recorded
-lift (within 1 mm); exits 1 when missed.
+lift (within 1 mm); exits 1 when missed. The merge uses only level cells in a
+recorded lift's layer (`itcm.merge`), so the target holds by construction; what the
+recording's tilt costs shows as the level cells off those layers, printed here.
 """
 
 from __future__ import annotations
@@ -98,7 +100,12 @@ def main(argv: list[str]) -> int:
         maps[rule] = m
         level = (m.cells[:, 3] == 0) & (m.cells[:, 4] == 0)
         layers, counts = np.unique(m.cells[level, 2], return_counts=True)
-        print(f"rule {rule}: {len(m)} cells, {level.sum()} level; level cells per layer")
+        on = np.isin(m.cells[:, 2], m.meta.lift_layers)
+        print(
+            f"rule {rule}: {len(m)} cells, {level.sum()} level, of which {(level & on).sum()} in "
+            f"a recorded lift's layer {m.meta.lift_layers} (the merge uses only those); "
+            "level cells per layer"
+        )
         per_layer = zip(layers, counts, strict=True)
         print("  " + ", ".join(f"{int(a):+d}: {int(b)}" for a, b in per_layer))
         print(_offsets(m))

@@ -118,7 +118,8 @@ def build_map(
         sample's base at the reference lift (the recorded base raised by its lift
         minus L_ref) and its scores; `meta.centre_error` holds the mean |offset| per
         axis [m] of the kept samples from their cell centres, `meta.centre_angle`
-        the mean rotational offset [rad].
+        the mean rotational offset [rad], `meta.lift_layers` the base layers of the
+        kept samples' lifts.
 
     Raises:
         InvalidRecording: see `validate_samples`; or no sample in the height band
@@ -162,6 +163,7 @@ def build_map(
         settings=settings.as_dict(),
         centre_error=tuple(float(e) for e in np.abs(dp[kept]).mean(axis=0)),
         centre_angle=float(angle[kept].mean()),
+        lift_layers=tuple(np.unique(np.rint((lift_band - reference_lift) / grid.step))),
     )
     return ItcmMap(
         grid=grid,

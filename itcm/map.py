@@ -35,6 +35,10 @@ class MapMeta:
             positions from their cell centres (the thesis saw about 1 cm).
         centre_angle: mean geodesic angle [rad] between the kept samples' base
             rotations and their cell centres'.
+        lift_layers: the base layers of the recorded lifts, (lift − lift_ref) / step
+            rounded (0: the reference lift itself). A level cell in another layer
+            holds a sample whose tilt, not its lift, moved the base up or down in
+            the TCP frame; the merge leaves such cells out (`itcm.merge`).
     """
 
     reference_height: float = 0.41
@@ -47,6 +51,14 @@ class MapMeta:
     settings: dict[str, Any] = field(default_factory=dict)
     centre_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
     centre_angle: float = 0.0
+    lift_layers: tuple[int, ...] = (0,)
+
+    def __post_init__(self) -> None:
+        values = np.asarray(self.lift_layers, float).reshape(-1)
+        whole = np.all(np.isfinite(values)) and np.all(values == np.rint(values))
+        if values.size == 0 or not whole:
+            raise InvalidSetting(f"map lift_layers must be integers, got {self.lift_layers}")
+        object.__setattr__(self, "lift_layers", tuple(sorted({int(v) for v in values})))
 
 
 @dataclass(frozen=True, eq=False)

@@ -11,7 +11,14 @@ the highest score is kept. Only feasible base poses are kept:
   `meta.lift`. A base cell whose centre lies δ above the floor (z = δ in the task frame)
   is realised by putting the base on the floor and raising the lift by δ — the arm and
   the TCP ride on the lift — so the task cell's lift is ``meta.lift + δ`` (δ < 0: lower
-  it), kept iff it lies within `lift_limits`.
+  it), kept iff it lies within `lift_limits`;
+- a lift the robot had: only level cells in a layer of a recorded lift
+  (`meta.lift_layers`, see `itcm.lifts`) are used. Raising the lift by δ is sound for a
+  level TCP only; a level cell in another layer holds a sample tilted within the level
+  bin, whose tilt moved the base up or down in the TCP frame (0.7 m from the TCP, a
+  5° tilt is 6 cm), and its δ would be a lift no recording had. So for a task at the
+  map's reference height every TS-ITCM lift is a recorded lift (to within the
+  recording's own spread); a task at another height adds its height difference.
 
 A task-frame base cell is four integers (ix, iy, iyaw, ilift): position (ix·step,
 iy·step) [m], yaw iyaw·rot_step [rad] (iyaw in 0..rot_bins-1) and lift
@@ -86,9 +93,12 @@ class _Placer:
             raise InvalidSetting(f"lift limits must be (low, high) [m], got {lift_limits}")
         c = itcm.cells
         level = (c[:, 3] == 0) & (c[:, 4] == 0)
+        on_layer = np.isin(c[:, 2], itcm.meta.lift_layers)
         self.task = task
         self.map_cells = len(itcm)
         self.n_level = int(level.sum())
+        self.n_off_layer = int((level & ~on_layer).sum())
+        level &= on_layer
         self.step, self.rot_step, self.bins = g.step, g.rot_step, g.rot_bins
         self.lift_origin = itcm.meta.lift + (task.grid.z_origin + g.z_origin)
         self.lift_limits = (lo, hi)
@@ -177,7 +187,8 @@ class _Placer:
             raise NoFeasibleBase(
                 f"{self.task.kind} task, {_where(self.task, i)}, orientation {k} (yaw {yaw:.1f} "
                 f"deg), {what} at {np.round(T[:3, 3], 4).tolist()} m: no feasible base pose (the "
-                f"map has {self.map_cells} cells, {self.n_level} level; none needs a lift within "
+                f"map has {self.map_cells} cells, {self.n_level} level, {self.n_off_layer} of "
+                f"them off the recorded lifts' layers; none needs a lift within "
                 f"{list(self.lift_limits)} m)"
             )
         return m

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -23,8 +24,12 @@ from tests.maps import GRID, level_map, ring_cells
 STEP, ROT = 0.05, math.pi / 8
 
 
-def _map(cells, score, lift: float = 0.10) -> ItcmMap:
-    return level_map(cells, score, lift)
+def _map(cells, score, lift: float = 0.10, lift_layers=None) -> ItcmMap:
+    """A hand-made map; `lift_layers` (default: every layer of its cells) recorded."""
+    m = level_map(cells, score, lift)
+    layers = np.unique(m.cells[:, 2]) if lift_layers is None else lift_layers
+    meta = dataclasses.replace(m.meta, lift_layers=tuple(layers))
+    return ItcmMap(m.grid, m.cells, m.score, m.manip, m.visib, m.T_tcp_base, meta)
 
 
 def _task(points, yaws_deg, pre: int = 0, height: float = 0.41):
@@ -127,6 +132,18 @@ def test_tilted_base_poses_are_dropped():
     itcm = _map([[-8, 0, 0, 0, 0, 0], [-8, 1, 0, 0, 1, 0], [-8, 2, 0, 8, 0, 0]], [0.5, 0.9, 0.8])
     r = transform_map(itcm, _task([(0, 0)], [0]), pose_xy_yaw(0, 0, 0, 0.41))
     np.testing.assert_array_equal(r.cells, [[-8, 0, 0, 0]])
+
+
+def test_level_cells_off_the_recorded_lift_layers_are_left_out():
+    # Layers 0 and 2 were recorded; the level cell in layer 1 is a tilted sample's.
+    cells = [[-8, 0, 0, 0, 0, 0], [-8, 1, 1, 0, 0, 0], [-8, 2, 2, 0, 0, 0]]
+    itcm = _map(cells, [0.3, 0.9, 0.5], lift=0.03, lift_layers=(0, 2))
+    r = merge_task(itcm, _task([(0, 0)], [0]))
+    np.testing.assert_allclose(np.sort(r.lift), [0.03, 0.13], atol=1e-12)
+    assert r.best.score == 0.5
+    only_off = _map([[-8, 1, 1, 0, 0, 0]], [0.9], lift_layers=(0,))
+    with pytest.raises(NoFeasibleBase, match="1 level, 1 of them off the recorded lifts' layers"):
+        merge_task(only_off, _task([(0, 0)], [0]))
 
 
 def test_lift_margin_sign_and_limits():
@@ -253,6 +270,7 @@ def test_every_ts_itcm_lift_is_a_recorded_lift(kin):
     q = np.concatenate([p[0] for p in parts] + [tilted[0]])
     lift = np.concatenate([p[1] for p in parts] + [tilted[1]])
     itcm = build_map(q, lift, kin, BuildSettings(), reference_lift=0.03)
+    assert itcm.meta.lift_layers == (0, 2, 4)
     settings = TaskSettings(keep_out=())
     _, tm = plan(itcm, settings)
     recorded = np.array([0.03, 0.13])
