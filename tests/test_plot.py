@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import matplotlib.image as mpimg
@@ -35,7 +36,9 @@ def _ring_map(extra_layer: bool = False) -> ItcmMap:
         up = cells.copy()
         up[:, 2] = 1
         cells, score = np.vstack([cells, up]), np.concatenate([score, 0.5 * score])
-    return level_map(cells, score, lift=0.2)
+    m = level_map(cells, score, lift=0.2)
+    meta = dataclasses.replace(m.meta, lift_layers=(0, 1) if extra_layer else (0,))
+    return ItcmMap(m.grid, m.cells, m.score, m.manip, m.visib, m.T_tcp_base, meta)
 
 
 def test_plot_writes_a_png_of_the_expected_size(tmp_path):
