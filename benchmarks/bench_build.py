@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 from targets import check, finish
 
-from itcm.builder import BuildSettings, build_map
+from itcm.build_settings import BuildSettings
+from itcm.builder import build_map
 from itcm.mapfile import save_map
 from itcm.robot import TCP_FRAME, TiagoKinematics
 

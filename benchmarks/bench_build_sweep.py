@@ -32,7 +32,8 @@ from pathlib import Path
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-from itcm.builder import BuildSettings, build_map
+from itcm.build_settings import BuildSettings
+from itcm.builder import build_map
 from itcm.mapfile import save_map
 from itcm.recording import expand_paths, load_recording
 from itcm.robot import TiagoKinematics

@@ -7,7 +7,8 @@ and worst base pose).
 """
 
 from itcm.bags import BagWriter
-from itcm.builder import BuildSettings, build_map
+from itcm.build_settings import BuildSettings
+from itcm.builder import build_map
 from itcm.errors import (
     GridMismatch,
     InvalidRecording,
@@ -21,11 +22,13 @@ from itcm.errors import (
 from itcm.grid import Grid
 from itcm.map import ItcmMap, MapMeta
 from itcm.mapfile import export_text, import_text, load_map, save_map
-from itcm.merge import BasePose, TaskMap, merge_task
+from itcm.merge import merge_task
 from itcm.recording import Recording, load_recording, save_npz
 from itcm.robot import RobotSettings, TiagoKinematics
 from itcm.scenario import load_task_settings
-from itcm.task import KeepOut, Task, TaskSettings, make_task
+from itcm.task import Task, make_task
+from itcm.task_settings import KeepOut, TaskSettings
+from itcm.taskmap import BasePose, TaskMap
 
 __all__ = [
     "BagWriter",

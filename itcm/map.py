@@ -23,7 +23,9 @@ class MapMeta:
 
     Attributes:
         reference_height: TCP height [m] in `base_footprint` the map was built at.
-        lift: `torso_lift_joint` [m] of the recording (median of the kept samples).
+        lift: the reference lift [m]: `torso_lift_joint` of base layer 0 (a lift the
+            robot had; a sample recorded δ higher lies δ higher in the TCP frame,
+            see `itcm.lifts`).
         robot_hash: `TiagoKinematics.model_hash` of the robot.
         sources: recordings (bag paths) read.
         n_samples: samples read; `n_kept`: samples left after the height filter.
@@ -33,6 +35,10 @@ class MapMeta:
             positions from their cell centres (the thesis saw about 1 cm).
         centre_angle: mean geodesic angle [rad] between the kept samples' base
             rotations and their cell centres'.
+        lift_layers: the base layers of the recorded lifts, (lift − lift_ref) / step
+            rounded (0: the reference lift itself). A level cell in another layer
+            holds a sample whose tilt, not its lift, moved the base up or down in
+            the TCP frame; the merge leaves such cells out (`itcm.merge`).
     """
 
     reference_height: float = 0.41
@@ -45,6 +51,14 @@ class MapMeta:
     settings: dict[str, Any] = field(default_factory=dict)
     centre_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
     centre_angle: float = 0.0
+    lift_layers: tuple[int, ...] = (0,)
+
+    def __post_init__(self) -> None:
+        values = np.asarray(self.lift_layers, float).reshape(-1)
+        whole = np.all(np.isfinite(values)) and np.all(values == np.rint(values))
+        if values.size == 0 or not whole:
+            raise InvalidSetting(f"map lift_layers must be integers, got {self.lift_layers}")
+        object.__setattr__(self, "lift_layers", tuple(sorted({int(v) for v in values})))
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,7 +72,7 @@ class ItcmMap:
         manip: (M,) normalised penalised manipulability in [0, 1].
         visib: (M,) normalised visibility in [0, 1].
         T_tcp_base: (M, 4, 4) pose of the base in the TCP frame of the sample kept
-            in each cell [m].
+            in each cell [m], the base taken at the reference lift `meta.lift`.
         meta: provenance.
     """
 

@@ -12,12 +12,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, TypeVar
 
-from itcm.builder import BuildSettings
+from itcm.build_settings import BuildSettings
 from itcm.errors import InvalidSetting
 from itcm.recording import JointNames
 from itcm.robot import RobotSettings
 from itcm.settings import from_dict, load_toml
-from itcm.task import TaskSettings
+from itcm.task_settings import TaskSettings
 
 T = TypeVar("T")
 

@@ -15,8 +15,8 @@ import imageio.v2 as imageio
 import numpy as np
 
 from itcm.atomic import atomic_path
-from itcm.merge import BasePose
 from itcm.task import Task
+from itcm.taskmap import BasePose
 from sim.reach import approach_phases, physics_at, pick_phases, run_phases
 from sim.scene import SceneSettings
 from sim.slave import Slave

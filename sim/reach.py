@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from itcm.merge import BasePose
 from itcm.task import Task
+from itcm.taskmap import BasePose
 from sim.controller import ControllerSettings
 from sim.physics import Physics
 from sim.scene import GRIPPER_CLOSED, GRIPPER_OPEN, SceneSettings

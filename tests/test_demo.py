@@ -12,7 +12,7 @@ import pytest
 import sim.commands.demo
 from itcm.mapfile import load_map
 from itcm.merge import plan
-from itcm.task import load_task_settings
+from itcm.scenario import load_task_settings
 from sim.film import film_pick
 from tests.paths import SCENARIOS
 

@@ -6,9 +6,9 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from itcm.merge import BasePose
 from itcm.scenario import load_task_settings
 from itcm.task import make_task
+from itcm.taskmap import BasePose
 from sim.film import film_pick
 from sim.scene import CameraSettings, SceneSettings
 from tests.maps import GRID

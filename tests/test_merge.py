@@ -2,32 +2,34 @@
 
 from __future__ import annotations
 
-import itertools
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
+from itcm.build_settings import BuildSettings
+from itcm.builder import build_map
+from itcm.cellset import CellScores
 from itcm.errors import GridMismatch, InvalidSetting, NoFeasibleBase
 from itcm.grid import Grid
 from itcm.map import ItcmMap
-from itcm.merge import (
-    CellScores,
-    intersect,
-    merge_task,
-    task_keys,
-    task_unkeys,
-    transform_map,
-    union,
-)
-from itcm.task import KeepOut, TaskSettings, make_task, pose_xy_yaw, task_from_targets
+from itcm.merge import merge_task, plan, transform_map
+from itcm.robot import TCP_FRAME
+from itcm.task import make_task, task_from_targets
+from itcm.task_settings import KeepOut, TaskSettings
+from itcm.transforms import pose_xy_yaw
 from tests.maps import GRID, level_map, ring_cells
 
 STEP, ROT = 0.05, math.pi / 8
 
 
-def _map(cells, score, lift: float = 0.10) -> ItcmMap:
-    return level_map(cells, score, lift)
+def _map(cells, score, lift: float = 0.10, lift_layers=None) -> ItcmMap:
+    """A hand-made map; `lift_layers` (default: every layer of its cells) recorded."""
+    m = level_map(cells, score, lift)
+    layers = np.unique(m.cells[:, 2]) if lift_layers is None else lift_layers
+    meta = dataclasses.replace(m.meta, lift_layers=tuple(layers))
+    return ItcmMap(m.grid, m.cells, m.score, m.manip, m.visib, m.T_tcp_base, meta)
 
 
 def _task(points, yaws_deg, pre: int = 0, height: float = 0.41):
@@ -36,76 +38,6 @@ def _task(points, yaws_deg, pre: int = 0, height: float = 0.41):
     )
     yaws = [np.radians(np.atleast_1d(y)) for y in yaws_deg]
     return task_from_targets(targets, yaws, GRID, height, pre_grasp_steps=pre)
-
-
-def _parts(rng, n: int, size: int = 60) -> list[CellScores]:
-    out = []
-    for _ in range(n):
-        cells = rng.integers(-4, 5, (size, 4))
-        cells[:, 2] %= 16
-        out.append(CellScores.from_cells(cells, rng.random(size)))
-    return out
-
-
-def _as_dict(c: CellScores) -> dict[int, float]:
-    return dict(zip(c.keys.tolist(), c.score.tolist(), strict=True))
-
-
-def _same(a: CellScores, b: CellScores) -> bool:
-    return np.array_equal(a.keys, b.keys) and np.array_equal(a.score, b.score)
-
-
-def test_keys_round_trip_and_are_linear():
-    rng = np.random.default_rng(0)
-    cells = rng.integers(-1000, 1000, (200, 4))
-    np.testing.assert_array_equal(task_unkeys(task_keys(cells)), cells)
-    shift = np.array([7, -3, 0, 2])
-    offset = task_keys([shift])[0] - task_keys([[0, 0, 0, 0]])[0]
-    assert np.all(task_keys(cells + shift) - task_keys(cells) == offset)
-    order = np.lexsort(cells.T[::-1])
-    assert np.all(np.diff(task_keys(cells[order])) >= 0)
-    with pytest.raises(InvalidSetting, match="beyond"):
-        task_keys([[20000, 0, 0, 0]])
-
-
-def test_intersection_keeps_common_cells_with_the_min():
-    a = CellScores.from_cells([[0, 0, 0, 0], [1, 0, 0, 0], [2, 0, 3, 0]], [0.9, 0.2, 0.5])
-    b = CellScores.from_cells([[1, 0, 0, 0], [2, 0, 3, 0], [5, 5, 5, 5]], [0.7, 0.6, 0.1])
-    r = intersect(a, b)
-    np.testing.assert_array_equal(r.cells, [[1, 0, 0, 0], [2, 0, 3, 0]])
-    np.testing.assert_array_equal(r.score, [0.2, 0.5])
-
-
-def test_union_keeps_all_cells_with_the_max():
-    a = CellScores.from_cells([[0, 0, 0, 0], [1, 0, 0, 0]], [0.9, 0.2])
-    b = CellScores.from_cells([[1, 0, 0, 0], [-1, 2, 0, 1]], [0.7, 0.1])
-    r = union(a, b)
-    np.testing.assert_array_equal(r.cells, [[-1, 2, 0, 1], [0, 0, 0, 0], [1, 0, 0, 0]])
-    np.testing.assert_array_equal(r.score, [0.1, 0.9, 0.7])
-
-
-def test_repeated_cells_keep_the_max():
-    c = CellScores.from_cells([[1, 1, 1, 1], [0, 0, 0, 0], [1, 1, 1, 1]], [0.3, 0.5, 0.8])
-    np.testing.assert_array_equal(c.cells, [[0, 0, 0, 0], [1, 1, 1, 1]])
-    np.testing.assert_array_equal(c.score, [0.5, 0.8])
-    with pytest.raises(InvalidSetting, match="increasing"):
-        CellScores(np.array([3, 1]), np.array([0.1, 0.2]))
-
-
-def test_merge_laws_order_and_idempotence():
-    rng = np.random.default_rng(1)
-    parts = _parts(rng, 3)
-    for op in (intersect, union):
-        results = [op(*p) for p in itertools.permutations(parts)]
-        assert all(_same(results[0], r) for r in results[1:])
-        assert _same(op(op(parts[0], parts[1]), parts[2]), op(parts[0], op(parts[1], parts[2])))
-        assert _same(op(parts[0], parts[0]), parts[0])
-        assert _same(op(parts[0]), parts[0])
-    a, b = _as_dict(parts[0]), _as_dict(parts[1])
-    assert _as_dict(intersect(parts[0], parts[1])) == {k: min(a[k], b[k]) for k in a if k in b}
-    expect = {k: max(a.get(k, -1.0), b.get(k, -1.0)) for k in a | b}
-    assert _as_dict(union(parts[0], parts[1])) == expect
-    assert len(intersect(parts[0], parts[1])) < min(len(parts[0]), len(parts[1]))
 
 
 def test_one_cell_moved_by_a_task_pose_is_the_base_pose_by_hand():
@@ -202,6 +134,18 @@ def test_tilted_base_poses_are_dropped():
     np.testing.assert_array_equal(r.cells, [[-8, 0, 0, 0]])
 
 
+def test_level_cells_off_the_recorded_lift_layers_are_left_out():
+    # Layers 0 and 2 were recorded; the level cell in layer 1 is a tilted sample's.
+    cells = [[-8, 0, 0, 0, 0, 0], [-8, 1, 1, 0, 0, 0], [-8, 2, 2, 0, 0, 0]]
+    itcm = _map(cells, [0.3, 0.9, 0.5], lift=0.03, lift_layers=(0, 2))
+    r = merge_task(itcm, _task([(0, 0)], [0]))
+    np.testing.assert_allclose(np.sort(r.lift), [0.03, 0.13], atol=1e-12)
+    assert r.best.score == 0.5
+    only_off = _map([[-8, 1, 1, 0, 0, 0]], [0.9], lift_layers=(0,))
+    with pytest.raises(NoFeasibleBase, match="1 level, 1 of them off the recorded lifts' layers"):
+        merge_task(only_off, _task([(0, 0)], [0]))
+
+
 def test_lift_margin_sign_and_limits():
     # map at lift 0.10 m; base layers iz sit iz·5 cm above the floor at the task height
     itcm = _map([[-8, iz, iz, 0, 0, 0] for iz in (-3, -2, 0, 4, 5, 6)], np.linspace(0.1, 0.6, 6))
@@ -231,7 +175,6 @@ def test_pre_grasp_intersection_and_orientation_union():
 
 
 def test_positions_without_a_common_base_name_the_position():
-    rng = np.random.default_rng(2)
     itcm = _map([[-8, 0, 0, 0, 0, 0], [-9, 0, 0, 0, 0, 0]], [0.9, 0.4])
     with pytest.raises(NoFeasibleBase, match=r"position 1 at \(1\.000, 0\.000, 0\.410\)") as err:
         merge_task(itcm, _task([(0, 0), (1.0, 0.0)], [0, 0]))
@@ -240,7 +183,6 @@ def test_positions_without_a_common_base_name_the_position():
     for yaws in ([0], [0, 90]):
         with pytest.raises(NoFeasibleBase, match=r"position 0.*both its grasp and its pre-grasp"):
             merge_task(lone, _task([(0, 0)], [yaws], pre=1))
-    assert len(union(CellScores.from_cells(np.zeros((0, 4)), []), intersect(*_parts(rng, 1)))) > 0
 
 
 def test_paper_task_on_a_synthetic_map():
@@ -290,3 +232,56 @@ def test_task_on_another_grid_is_refused():
     task = make_task(TaskSettings(), coarse)
     with pytest.raises(GridMismatch, match=r"step 0\.1"):
         merge_task(itcm, task)
+
+
+def _level_samples(kin, rng, n, lift, height=0.41, tilt=0.0):
+    """About n in-limit arm samples at `lift` [m] whose TCP lies at `height` [m] and is
+    tilted by `tilt` [rad] about a random horizontal axis: random starts pulled there
+    by damped least squares on the TCP's height and z axis (rows v_z, ω_x, ω_y)."""
+    q = rng.uniform(kin.arm_lower, kin.arm_upper, (3 * n, 7))
+    phi = rng.uniform(-math.pi, math.pi, 3 * n)
+    goal_z = np.c_[
+        np.sin(tilt) * np.cos(phi), np.sin(tilt) * np.sin(phi), np.full(3 * n, math.cos(tilt))
+    ]
+    for _ in range(40):
+        T = kin.fk(TCP_FRAME, q, lift)
+        w = np.cross(T[:, :3, 2], goal_z)  # turns the TCP's z axis onto the goal
+        e = np.c_[height - T[:, 2, 3], w[:, :2]]
+        J = kin.arm_jacobian(q, TCP_FRAME, lift)[:, [2, 3, 4], :]
+        JJt = J @ np.swapaxes(J, 1, 2) + 1e-4 * np.eye(3)
+        q = q + np.einsum("nji,nj->ni", J, np.linalg.solve(JJt, e[..., None])[..., 0])
+        q = np.clip(q, kin.arm_lower, kin.arm_upper)
+    T = kin.fk(TCP_FRAME, q, lift)
+    got = np.arccos(np.clip(np.einsum("ni,ni->n", T[:, :3, 2], goal_z), -1, 1))
+    ok = (np.abs(T[:, 2, 3] - height) < 0.01) & (got < math.radians(0.5))
+    assert ok.sum() >= n // 2
+    return q[ok][:n], np.full(min(n, int(ok.sum())), lift)
+
+
+def test_every_ts_itcm_lift_is_a_recorded_lift(kin):
+    """Level recordings at lifts 0.03 and 0.13 m (and samples tilted 13°, beyond the
+    level bin of 11.25° though roll and pitch may each be within it, at a lift 0.23 m
+    never recorded level): every TS-ITCM lift of the paper's
+    task lies within half a step of a recorded lift, and each recording's cells
+    give its own lift."""
+    rng = np.random.default_rng(11)
+    parts = [_level_samples(kin, rng, 1500, lift) for lift in (0.03, 0.13)]
+    tilted = _level_samples(kin, rng, 600, 0.23, tilt=math.radians(13.0))
+    q = np.concatenate([p[0] for p in parts] + [tilted[0]])
+    lift = np.concatenate([p[1] for p in parts] + [tilted[1]])
+    itcm = build_map(q, lift, kin, BuildSettings(), reference_lift=0.03)
+    assert itcm.meta.lift_layers == (0, 2, 4)
+    settings = TaskSettings(keep_out=())
+    _, tm = plan(itcm, settings)
+    recorded = np.array([0.03, 0.13])
+    gap = np.abs(tm.lift[:, None] - recorded[None]).min(axis=1)
+    assert len(tm) > 20 and gap.max() <= itcm.grid.step / 2 + 1e-9
+    assert set(np.round(tm.lift, 6)) == {0.03, 0.13}  # both recordings, kept apart
+    # A map of each lift alone: its TS-ITCM has that lift in ≥ 95 % of its cells.
+    for (q_one, lift_one), value in zip(parts, recorded, strict=True):
+        _, one = plan(build_map(q_one, lift_one, kin), settings)
+        assert np.mean(np.abs(one.lift - value) < 1e-6) >= 0.95
+    # The tilted samples land in no level cell.
+    only_tilted = build_map(*tilted, kin)
+    level = (only_tilted.cells[:, 3] == 0) & (only_tilted.cells[:, 4] == 0)
+    assert len(only_tilted) > 100 and not level.any()

@@ -9,7 +9,7 @@ import shutil
 import numpy as np
 import pytest
 
-from itcm.builder import BuildSettings
+from itcm.build_settings import BuildSettings
 from itcm.cli import main
 from itcm.errors import InvalidSetting
 from itcm.mapfile import save_map
@@ -23,13 +23,14 @@ from itcm.scenario import (
     robot_table,
     table,
 )
-from itcm.task import pose_xy_yaw
+from itcm.transforms import pose_xy_yaw
 from sim.commands.record import record_settings
 from sim.commands.scene import scene_settings
 from tests.maps import level_map, ring_cells
 from tests.paths import SCENARIOS
 
 PICK_AND_PLACE = (SCENARIOS / "pick_and_place.toml").read_text()
+TABLE_AWARE = (SCENARIOS / "pick_and_place_table_aware.toml").read_text()
 
 
 def _files(folder):
@@ -122,8 +123,9 @@ PLAN_CASES = [
 @pytest.mark.parametrize(("old", "new", "message"), PLAN_CASES, ids=[c[1] for c in PLAN_CASES])
 def test_plan_refuses_bad_numbers_and_writes_nothing(tmp_path, ring, capsys, old, new, message):
     scenario = tmp_path / "bad.toml"
-    assert old in PICK_AND_PLACE
-    scenario.write_text(PICK_AND_PLACE.replace(old, new, 1))
+    text = PICK_AND_PLACE if old in PICK_AND_PLACE else TABLE_AWARE
+    assert old in text
+    scenario.write_text(text.replace(old, new, 1))
     before = _files(tmp_path)
     assert main(["plan", str(scenario), "--map", str(ring)]) == 2
     err = capsys.readouterr().err

@@ -9,7 +9,7 @@ import pytest
 
 from itcm.errors import InvalidSetting
 from itcm.settings import ALLOW_INF, MAX_MAGNITUDE, from_dict, limits, load_toml
-from itcm.task import TaskSettings
+from itcm.task_settings import TaskSettings
 
 
 @dataclass(frozen=True)

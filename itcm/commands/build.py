@@ -1,14 +1,16 @@
 """`itcm build`: recordings → ITCM file; `itcm export`: a map file → text and PNG.
 
-    itcm build BAGS... --out MAP [--scenario FILE] [--topic NAME] [--png PATH] [--text PATH]
-               [--overwrite]
-    itcm export MAP [--text PATH] [--png PATH] [--overwrite]
+    itcm build BAGS... --out MAP [--scenario FILE] [--topic NAME] [--png PATH]
+               [--slices PATH] [--text PATH] [--overwrite]
+    itcm export MAP [--text PATH] [--png PATH] [--slices PATH] [--overwrite]
 
 A scenario file's `[build]` table sets `BuildSettings`, its `[robot]` table
 `RobotSettings` and its `[robot.joints]` table the recording's joint names
 (`JointNames`, for a robot that names its joints otherwise). Every output is
 written atomically, and only after the whole map is built, so a bad recording
-leaves no file behind. Outputs follow `itcm.outputs`: an existing one is an error
+leaves no file behind. Recordings at several lifts are kept apart (`itcm.lifts`):
+each file's lift and base layer is printed, and lifts that would share a layer are
+refused. Outputs follow `itcm.outputs`: an existing one is an error
 unless `--overwrite` is given and it is an earlier output of the same kind; an
 input is never an output.
 """
@@ -24,15 +26,18 @@ from pathlib import Path
 import numpy as np
 
 from itcm import outputs
-from itcm.builder import BuildSettings, build_map, validate_samples
+from itcm.build_settings import BuildSettings
+from itcm.builder import build_map, validate_samples
 from itcm.errors import InvalidRecording, InvalidSetting
 from itcm.inputs import read_recordings, recording_paths
+from itcm.lifts import file_lifts
 from itcm.map import ItcmMap
 from itcm.mapfile import export_text, load_map, save_map
-from itcm.plot import plot_map
+from itcm.plot import plot_map, plot_map_slices
 from itcm.recording import Recording
 from itcm.robot import TiagoKinematics
 from itcm.scenario import load_build, load_joint_names, load_robot
+from itcm.selection import cell_offsets
 
 
 def summary(itcm_map: ItcmMap, seconds: float | None = None) -> str:
@@ -48,6 +53,14 @@ def summary(itcm_map: ItcmMap, seconds: float | None = None) -> str:
         "mean offset from the cell centres: x {:.4f} m, y {:.4f} m, z {:.4f} m, "
         "rotation {:.3f} rad".format(*meta.centre_error, meta.centre_angle),
     ]
+    if len(itcm_map):
+        dp, angle = cell_offsets(itcm_map.grid, itcm_map.cells, itcm_map.T_tcp_base)
+        lines.append(
+            "largest offset from the cell centres: x {:.4f} m, y {:.4f} m, z {:.4f} m, "
+            "total {:.4f} m, rotation {:.3f} rad".format(
+                *np.abs(dp).max(axis=0), np.linalg.norm(dp, axis=1).max(), angle.max()
+            )
+        )
     if seconds is not None:
         lines.append(f"built in {seconds:.2f} s")
     return "\n".join(lines)
@@ -66,6 +79,8 @@ def build_and_write(
     sources: Sequence[str] = (),
     png: str | Path | None = None,
     text: str | Path | None = None,
+    reference_lift: float | None = None,
+    slices: str | Path | None = None,
 ) -> tuple[ItcmMap, float]:
     """Build the map of samples (see `build_map`), then write `out` and the extras.
 
@@ -73,7 +88,7 @@ def build_and_write(
     time [s].
     """
     start = time.perf_counter()
-    itcm_map = build_map(q_arm, lift, kinematics, settings, sources)
+    itcm_map = build_map(q_arm, lift, kinematics, settings, sources, reference_lift)
     seconds = time.perf_counter() - start
     _stage(f"writing {out}")
     save_map(itcm_map, out)
@@ -81,6 +96,8 @@ def build_and_write(
         export_text(itcm_map, text)
     if png:
         plot_map(itcm_map, png)
+    if slices:
+        plot_map_slices(itcm_map, slices)
     return itcm_map, seconds
 
 
@@ -106,38 +123,49 @@ def run_build(args: argparse.Namespace) -> int:
     joints = load_joint_names(args.scenario)
     paths = recording_paths(args.bags)
     inputs = [*args.bags, *paths, *([args.scenario] if args.scenario else [])]
+    claims = [(args.png, outputs.PNG), (args.slices, outputs.PNG), (args.text, outputs.TEXT_MAP)]
     with outputs.claimed(
-        [(args.out, outputs.MAP), (args.png, outputs.PNG), (args.text, outputs.TEXT_MAP)],
-        overwrite=args.overwrite,
-        inputs=inputs,
+        [(args.out, outputs.MAP), *claims], overwrite=args.overwrite, inputs=inputs
     ):
         _stage(f"reading {len(paths)} recording(s), topic {args.topic}")
         recording = read_recordings(paths, args.topic, joints, warn=_stage)
         kinematics = TiagoKinematics(robot)
         check_samples(recording, kinematics, settings)
+        parts = recording.parts()
+        lift = recording.lift()
+        reference_lift, per_file = file_lifts(
+            [lift[rows] for _, rows in parts],
+            [source for source, _ in parts],
+            settings.grid.step,
+            settings.lift_tolerance,
+        )
+        for f in per_file:
+            _stage(f.line())
         _stage(
             f"building the map from {len(recording)} samples "
             f"({recording.duration_s / 60:.1f} min of recording)"
         )
         itcm_map, seconds = build_and_write(
             recording.arm(),
-            recording.lift(),
+            lift,
             kinematics,
             settings,
             args.out,
             recording.sources,
             args.png,
             args.text,
+            reference_lift,
+            args.slices,
         )
     print(summary(itcm_map, seconds))
     return 0
 
 
 def run_export(args: argparse.Namespace) -> int:
-    if not (args.text or args.png):
-        raise InvalidSetting("give --text PATH and/or --png PATH")
+    if not (args.text or args.png or args.slices):
+        raise InvalidSetting("give --text PATH, --png PATH and/or --slices PATH")
     with outputs.claimed(
-        [(args.png, outputs.PNG), (args.text, outputs.TEXT_MAP)],
+        [(args.png, outputs.PNG), (args.slices, outputs.PNG), (args.text, outputs.TEXT_MAP)],
         overwrite=args.overwrite,
         inputs=[args.map],
     ):
@@ -146,6 +174,8 @@ def run_export(args: argparse.Namespace) -> int:
             export_text(itcm_map, args.text)
         if args.png:
             plot_map(itcm_map, args.png)
+        if args.slices:
+            plot_map_slices(itcm_map, args.slices)
     print(summary(itcm_map))
     return 0
 
@@ -176,6 +206,7 @@ def add_build_command(sub: argparse._SubParsersAction) -> None:
         help="sensor_msgs/JointState topic of the bags (default: %(default)s)",
     )
     p.add_argument("--png", metavar="PATH", help="also write a top-down picture (.png)")
+    p.add_argument("--slices", metavar="PATH", help="also write one slice per grasp yaw (.png)")
     p.add_argument("--text", metavar="PATH", help="also write the thesis' text format (.txt)")
     _add_overwrite(p)
     p.set_defaults(func=run_build)
@@ -190,5 +221,6 @@ def add_export_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("map", metavar="MAP", help="map file written by `itcm build`")
     p.add_argument("--text", metavar="PATH", help="text map to write (.txt)")
     p.add_argument("--png", metavar="PATH", help="picture to write (.png)")
+    p.add_argument("--slices", metavar="PATH", help="one slice per grasp yaw to write (.png)")
     _add_overwrite(p)
     p.set_defaults(func=run_export)
