@@ -73,6 +73,35 @@ def _header(stamp_ns: int, frame_id: str) -> Any:
     return _T["std_msgs/msg/Header"](stamp=time, frame_id=frame_id)
 
 
+def _check_rigid(what: str, stamps: list[int], T: np.ndarray) -> None:
+    """Raise `InvalidSetting` at the first of the (M, 4, 4) poses `T` that is not a finite
+    rigid transform (rotation orthonormal to 1e-6, determinant +1)."""
+    R = T[:, :3, :3]
+    with np.errstate(invalid="ignore"):
+        orthonormal = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2))
+        rigid = (
+            np.isfinite(T).all(axis=(1, 2))
+            & (orthonormal <= _ROTATION_TOL)
+            & (np.linalg.det(R) > 0)
+            & (T[:, 3] == [0.0, 0.0, 0.0, 1.0]).all(axis=1)
+        )
+    if not rigid.all():
+        k = int(np.flatnonzero(~rigid)[0])
+        raise InvalidSetting(f"{what} at stamp {stamps[k]} ns is not a finite rigid pose: {T[k]!r}")
+
+
+def _pose_msgs(T: np.ndarray) -> list[Any]:
+    """`geometry_msgs/msg/Pose` of each of the (M, 4, 4) poses."""
+    quats = Rotation.from_matrix(T[:, :3, :3]).as_quat().tolist()  # (x, y, z, w)
+    return [
+        _T["geometry_msgs/msg/Pose"](
+            position=_T["geometry_msgs/msg/Point"](x=x, y=y, z=z),
+            orientation=_T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
+        )
+        for (x, y, z), (qx, qy, qz, qw) in zip(T[:, :3, 3].tolist(), quats, strict=True)
+    ]
+
+
 class BagWriter:
     """A ROS 2 bag being recorded; use as a context manager.
 
@@ -119,6 +148,7 @@ class BagWriter:
             shutil.rmtree(self._staging, ignore_errors=True)
             raise
         self._master: tuple[Connection, Connection] | None = None
+        self._poses: dict[str, Connection] = {}
         self._no_values = np.zeros(0)
         self._no_axes = np.zeros(0, dtype=np.float32)
 
@@ -221,42 +251,47 @@ class BagWriter:
                 f"master samples: expected ({m}, 4, 4) poses and ({m},) buttons for {m} "
                 f"stamps, got {T.shape} and {buttons.shape}"
             )
-        R = T[:, :3, :3]
-        with np.errstate(invalid="ignore"):
-            orthonormal = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2))
-            rigid = (
-                np.isfinite(T).all(axis=(1, 2))
-                & (orthonormal <= _ROTATION_TOL)
-                & (np.linalg.det(R) > 0)
-                & (T[:, 3] == [0.0, 0.0, 0.0, 1.0]).all(axis=1)
-            )
-        if not rigid.all():
-            k = int(np.flatnonzero(~rigid)[0])
-            raise InvalidSetting(
-                f"T_base_pen at stamp {stamps[k]} ns is not a finite rigid pose: {T[k]!r}"
-            )
+        _check_rigid("T_base_pen", stamps, T)
         if self._master is None:
             self._master = (
                 writer.add_connection(MASTER_POSE_TOPIC, POSE_TYPE, typestore=_TYPESTORE),
                 writer.add_connection(MASTER_BUTTONS_TOPIC, JOY_TYPE, typestore=_TYPESTORE),
             )
         pose_conn, joy_conn = self._master
-        quats = Rotation.from_matrix(R).as_quat().tolist()  # (x, y, z, w)
-        positions = T[:, :3, 3].tolist()
         pressed = buttons.astype(bool).astype(np.int32)
-        for stamp, (x, y, z), (qx, qy, qz, qw), b in zip(
-            stamps, positions, quats, pressed, strict=True
-        ):
-            pose = _T[POSE_TYPE](
-                header=_header(stamp, MASTER_FRAME),
-                pose=_T["geometry_msgs/msg/Pose"](
-                    position=_T["geometry_msgs/msg/Point"](x=x, y=y, z=z),
-                    orientation=_T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
-                ),
-            )
+        for stamp, p, b in zip(stamps, _pose_msgs(T), pressed, strict=True):
+            pose = _T[POSE_TYPE](header=_header(stamp, MASTER_FRAME), pose=p)
             joy = _T[JOY_TYPE](header=_header(stamp, ""), axes=self._no_axes, buttons=b)
             writer.write(pose_conn, stamp, _TYPESTORE.serialize_cdr(pose, POSE_TYPE))
             writer.write(joy_conn, stamp, _TYPESTORE.serialize_cdr(joy, JOY_TYPE))
+
+    def write_poses(
+        self, topic: str, frame_id: str, stamps_ns: Sequence[int] | np.ndarray, T: np.ndarray
+    ) -> None:
+        """Write M `geometry_msgs/msg/PoseStamped` messages on `topic` (e.g. ground truth).
+
+        Args:
+            topic: topic name (not one of the joint-state or master topics).
+            frame_id: the frame the poses are in (`header.frame_id`).
+            stamps_ns: (M,) sample times [ns since the epoch].
+            T: (M, 4, 4) poses [m], each a finite rigid transform.
+        """
+        writer = self._open_writer()
+        if topic in (JOINT_STATES_TOPIC, MASTER_POSE_TOPIC, MASTER_BUTTONS_TOPIC):
+            raise InvalidSetting(f"topic {topic} is written by its own method")
+        stamps = [_stamp(s) for s in np.asarray(stamps_ns).reshape(-1).tolist()]
+        T = np.asarray(T, dtype=np.float64)
+        if T.shape != (len(stamps), 4, 4):
+            raise InvalidSetting(f"{topic}: expected ({len(stamps)}, 4, 4) poses, got {T.shape}")
+        _check_rigid(topic, stamps, T)
+        conn = self._poses.get(topic)
+        if conn is None:
+            conn = self._poses[topic] = writer.add_connection(
+                topic, POSE_TYPE, typestore=_TYPESTORE
+            )
+        for stamp, pose in zip(stamps, _pose_msgs(T), strict=True):
+            msg = _T[POSE_TYPE](header=_header(stamp, frame_id), pose=pose)
+            writer.write(conn, stamp, _TYPESTORE.serialize_cdr(msg, POSE_TYPE))
 
     def close(self) -> None:
         """Finish the bag and rename it onto `path`; calling it again does nothing.

@@ -6,6 +6,7 @@ Kinematic quantities are as of the last `step()` or `forward()`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mujoco
@@ -67,8 +68,20 @@ class Physics:
         self._robot_v = np.array([self._vadr[n] for n in ROBOT_JOINTS])
         self._arm_q = np.array([self._qadr[n] for n in ARM_JOINTS])
         self._arm_act = np.array([self.actuator_id(n.removesuffix("_joint")) for n in ARM_JOINTS])
-        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._arm_geoms = self._subtree_geoms(ARM_JOINTS[0].removesuffix("_joint") + "_link")
+        self._state_kind = mujoco.mjtState.mjSTATE_INTEGRATION
+        self._state_size = mujoco.mj_stateSize(m, self._state_kind)
+        self._renderers: dict[tuple[int, int, bool], mujoco.Renderer] = {}
         self.reset()
+
+    def _subtree_geoms(self, root: str) -> np.ndarray:
+        """(ngeom,) bool: geoms of `root` and every body below it."""
+        m = self.model
+        inside = np.zeros(m.nbody, bool)
+        inside[self.body_id(root)] = True
+        for b in range(1, m.nbody):  # parents come before their children
+            inside[b] |= inside[m.body_parentid[b]]
+        return inside[m.geom_bodyid]
 
     # -- names -------------------------------------------------------------
     def joint_names(self) -> list[str]:
@@ -97,9 +110,23 @@ class Physics:
         return self._body_names.index(name)
 
     # -- state -------------------------------------------------------------
-    def reset(self) -> None:
+    def reset(
+        self, base_pose: tuple[float, float, float] | None = None, lift: float | None = None
+    ) -> None:
         """Home state: base at `settings.initial_base_pose`, lift and arm at home, head level,
-        gripper open, cup on the pick marker, actuators commanding that state."""
+        gripper open, cup on the pick marker, actuators commanding that state.
+
+        `base_pose` (x [m], y [m], yaw [rad] in the world) and `lift` [m], if given,
+        replace those of `settings` from now on: the base is moved on the loaded model
+        (the planar base joints), nothing is recompiled.
+        """
+        if base_pose is not None or lift is not None:
+            check_base_pose(base_pose or self.settings.initial_base_pose, self.settings.base_range)
+            self.settings = dataclasses.replace(
+                self.settings,
+                base_pose=self.settings.base_pose if base_pose is None else tuple(base_pose),
+                lift=self.settings.lift if lift is None else float(lift),
+            )
         s = self.settings
         mujoco.mj_resetData(self.model, self.data)
         self.set_base_pose(s.initial_base_pose)
@@ -163,6 +190,24 @@ class Physics:
         """Servo targets (7,) [rad] of `arm_1_joint` … `arm_7_joint`."""
         self.data.ctrl[self._arm_act] = q_arm
 
+    def get_state(self) -> np.ndarray:
+        """The whole integration state as a flat copy (MuJoCo's `mjSTATE_INTEGRATION`:
+        time, qpos, qvel, actuator and warm-start state, controls, applied forces):
+        `set_state` of it continues exactly as this simulation would."""
+        state = np.empty(self._state_size)
+        mujoco.mj_getState(self.model, self.data, state, self._state_kind)
+        return state
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Restore a `get_state` snapshot (and recompute the kinematics)."""
+        state = np.asarray(state, float)
+        if state.shape != (self._state_size,):
+            raise InvalidSetting(
+                f"physics state must have shape ({self._state_size},), got {state.shape}"
+            )
+        mujoco.mj_setState(self.model, self.data, state, self._state_kind)
+        mujoco.mj_forward(self.model, self.data)
+
     def step(self, n: int = 1) -> None:
         mujoco.mj_step(self.model, self.data, nstep=n)
 
@@ -216,7 +261,35 @@ class Physics:
         """`T_world_optical` (4, 4) of `xtion_rgb_optical_frame` (z forward, y down)."""
         return self.body_pose(CAMERA_FRAME)
 
+    def arm_contact_force(self) -> np.ndarray:
+        """(3,) total contact force [N] in the world on the arm and gripper (the bodies from
+        `arm_1_link` on) from everything else (table, cup, the robot's own body); forces
+        only, no torques. From MuJoCo's `mj_contactForce` of each such contact."""
+        d, n = self.data, self.data.ncon
+        total = np.zeros(3)
+        if n == 0:
+            return total
+        geoms = d.contact.geom[:n]
+        on = self._arm_geoms[geoms]
+        f = np.zeros(6)
+        for i in np.flatnonzero(on[:, 0] ^ on[:, 1]):
+            mujoco.mj_contactForce(self.model, d, int(i), f)
+            # contact frame rows: normal (geom1 → geom2), two tangents; f: geom1 on geom2
+            f_world = d.contact.frame[i].reshape(3, 3).T @ f[:3]
+            total += f_world if on[i, 1] else -f_world
+        return total
+
     # -- rendering -----------------------------------------------------------
+    def _renderer(self, size: tuple[int, int], segmentation: bool) -> mujoco.Renderer:
+        key = (*size, segmentation)
+        renderer = self._renderers.get(key)
+        if renderer is None:
+            renderer = mujoco.Renderer(self.model, *size)
+            if segmentation:
+                renderer.enable_segmentation_rendering()
+            self._renderers[key] = renderer
+        return renderer
+
     def render(
         self,
         camera: str | mujoco.MjvCamera = HEAD_CAMERA,
@@ -225,13 +298,17 @@ class Physics:
     ) -> np.ndarray:
         """RGB image (height, width, 3) uint8 from a named or free camera (offscreen)."""
         cam = self.settings.camera
-        size = (height or cam.height, width or cam.width)
-        renderer = self._renderers.get(size)
-        if renderer is None:
-            renderer = mujoco.Renderer(self.model, *size)
-            self._renderers[size] = renderer
+        renderer = self._renderer((height or cam.height, width or cam.width), False)
         renderer.update_scene(self.data, camera)
         return renderer.render().copy()
+
+    def render_segmentation(self, camera: str | mujoco.MjvCamera = HEAD_CAMERA) -> np.ndarray:
+        """(H, W, 2) int32 per pixel: (object id, `mjtObj` type) of what is seen, -1 for
+        nothing; the camera's resolution of `settings.camera`."""
+        cam = self.settings.camera
+        renderer = self._renderer((cam.height, cam.width), True)
+        renderer.update_scene(self.data, camera)
+        return renderer.render().astype(np.int32)
 
     def close(self) -> None:
         for r in self._renderers.values():

@@ -23,14 +23,15 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from itcm.bags import BagWriter
 from itcm.errors import InvalidSetting
 from sim.controller import ControllerSettings
 from sim.master import MasterDevice, MasterSettings
-from sim.physics import ROBOT_JOINTS, Physics
-from sim.scene import GRIPPER_CLOSED, GRIPPER_OPEN, SceneSettings
+from sim.physics import Physics
+from sim.scene import SceneSettings
+from sim.sinks import BagSink, ProgressSink
 from sim.slave import Slave
-from sim.sweep import Sweep, SweepSettings
+from sim.sweep import Sweep, SweepOperator, SweepSettings
+from sim.teleop import TeleopLoop
 
 
 @dataclass(frozen=True)
@@ -111,48 +112,20 @@ def record_shard(
     On an exception (or Ctrl-C) the bag is closed with what was recorded so far.
     """
     wall = time.perf_counter()
-    scene = recording_scene(scene, record)
-    physics = Physics(scene)
-    slave = Slave(physics, record.controller)
-    device = MasterDevice(record.master)
-    sweep = Sweep(record.master, record.sweep, record.duration)
+    physics = Physics(recording_scene(scene, record))
     start, end = shard_window(record, index)
-    dt = slave.controller.dt
-    js_every = round(record.controller.rate_hz / record.joint_state_hz)
-    per_period = max(1, round(record.master.rate_hz * dt))
-    periods = round((end - start) / dt)
-    chunk = max(1, round(record.controller.rate_hz))  # pen evaluated one second at a time
-    n_js = n_master = 0
-    hold = physics.in_base(physics.tcp_pose())  # the slave's goal until first coupled
-    with BagWriter(path, ROBOT_JOINTS) as bag:
-        for first in range(0, periods, chunk):
-            count = min(chunk, periods - first)
-            t = start + (first + np.arange(count * per_period) / per_period) * dt
-            pen = sweep.pen(t)
-            at_control = pen.at(slice(None, None, per_period))
-            goals = device.goals(at_control, hold)
-            hold = goals[-1]
-            T_pen = pen.poses() if record.master_log else None
-            for k in range(count):
-                physics.set_gripper(
-                    GRIPPER_CLOSED if at_control.gripper[k] else GRIPPER_OPEN, teleport=False
-                )
-                slave.step(goals[k])
-                stamp_ns = round((start + (first + k + 1) * dt) * 1e9)
-                if (first + k + 1) % js_every == 0:
-                    bag.write_joint_state(
-                        stamp_ns, physics.joint_positions(), physics.joint_velocities()
-                    )
-                    n_js += 1
-            if T_pen is not None:
-                bag.write_master_many(
-                    np.rint(t * 1e9).astype(np.int64), T_pen, pen.coupled, pen.gripper
-                )
-                n_master += len(t)
-            if progress is not None:
-                progress.put(count * dt)
-    physics.close()
-    return ShardResult(str(path), n_js, n_master, periods * dt, time.perf_counter() - wall)
+    operator = SweepOperator(Sweep(record.master, record.sweep, record.duration))
+    slave = Slave(physics, record.controller)
+    bag = BagSink(path, record.joint_state_hz, master_log=record.master_log)
+    sinks = [bag] if progress is None else [bag, ProgressSink(progress)]
+    try:
+        with TeleopLoop(operator, MasterDevice(record.master), slave, sinks, start=start) as loop:
+            seconds = loop.run(end - start)
+    finally:
+        physics.close()
+    return ShardResult(
+        str(path), bag.joint_states, bag.master_samples, seconds, time.perf_counter() - wall
+    )
 
 
 def shard_paths(out: Path, shards: int) -> list[Path]:

@@ -25,6 +25,7 @@ import numpy as np
 
 from itcm.errors import InvalidSetting
 from sim.master import MasterSettings, PenSamples
+from sim.teleop import Percept
 
 _GOLDEN = (math.sqrt(5) - 1) / 2
 
@@ -160,3 +161,29 @@ class Sweep:
         p = self._knots_p[i] + blend[:, None] * (self._knots_p[i + 1] - self._knots_p[i])
         yaw = self._yaw_knots[i] + blend * (self._yaw_knots[i + 1] - self._yaw_knots[i])
         return p, yaw
+
+
+class SweepOperator:
+    """The sweep as a loop `Operator`: blind, it plays the schedule whatever it perceives.
+
+    Args:
+        sweep: the schedule.
+        update_hz: how often the loop asks for the next window [Hz]; 1 Hz, one second
+            of pen samples at a time (how the recorder always evaluated the sweep).
+    """
+
+    def __init__(self, sweep: Sweep, update_hz: float = 1.0) -> None:
+        if not update_hz > 0:
+            raise InvalidSetting(f"sweep operator update_hz must be > 0, got {update_hz}")
+        self.sweep, self.update_hz = sweep, float(update_hz)
+        self._finished = False
+
+    def act(self, percept: Percept, t: np.ndarray) -> PenSamples:
+        """The schedule's pen samples at times t (N,) [s]."""
+        self._finished = bool(t[-1] >= self.sweep.duration)
+        return self.sweep.pen(t)
+
+    @property
+    def finished(self) -> bool:
+        """The schedule's end has been played."""
+        return self._finished
