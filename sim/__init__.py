@@ -1,34 +1,46 @@
 """The MuJoCo testbed of the ITCM: scene, telemanipulation chain, recorder, replay.
 
 scene/physics (the TIAGo, gripper, table, cup) → master (the virtual pen) →
-controller/slave (whole-body differential IK on the simulated robot) → recorder
-(ROS 2 bags) → reach/film (a planned base pose tried in the scene).
+controller/slave (whole-body differential IK on the simulated robot), run by the
+one teleoperation loop (teleop, its sinks) for every operator: the recording sweep
+(recorder → ROS 2 bags), the scripted pick and place of reach/film (a planned base
+pose tried in the scene).
 """
 
 from sim.controller import ControllerSettings, WholeBodyController
 from sim.master import MasterDevice, MasterSettings, PenSamples
 from sim.physics import ROBOT_JOINTS, Physics
-from sim.reach import Reach, reach_position
+from sim.reach import Placement, Reach, ReachCheck, pick_and_place, reach_position
 from sim.recorder import RecordSettings, record
 from sim.scene import SceneSettings, build_spec
 from sim.slave import Slave
-from sim.sweep import Sweep, SweepSettings
+from sim.sweep import Sweep, SweepOperator, SweepSettings
+from sim.teleop import LoopSettings, Operator, Percept, Sink, TeleopLoop
 
 __all__ = [
     "ROBOT_JOINTS",
     "ControllerSettings",
+    "LoopSettings",
     "MasterDevice",
     "MasterSettings",
+    "Operator",
     "PenSamples",
+    "Percept",
     "Physics",
+    "Placement",
     "Reach",
+    "ReachCheck",
     "RecordSettings",
     "SceneSettings",
+    "Sink",
     "Slave",
     "Sweep",
+    "SweepOperator",
     "SweepSettings",
+    "TeleopLoop",
     "WholeBodyController",
     "build_spec",
+    "pick_and_place",
     "reach_position",
     "record",
 ]

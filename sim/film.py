@@ -1,77 +1,69 @@
-"""Film a pick from a planned base pose: the head camera while the arm picks the cup.
+"""Film a pick and place from a planned base pose: the head camera while the arm works.
 
-The scripted operator of `sim.reach` (above the pre-grasp, down, in, close, lift)
-drives the robot; head-camera frames go to an MP4 (imageio, ffmpeg) and the last
-overview to a PNG, so a person can see what the map proposed.
+The scripted operator of `sim.reach` (above the pre-grasp, down, in, close, lift,
+carry, lower, release, back away) drives the robot through the teleoperation loop;
+a video sink writes the head-camera frames to an MP4 (imageio, ffmpeg) and the last
+overview goes to a PNG, so a person can see what the map proposed.
 """
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
-import imageio.v2 as imageio
 import numpy as np
 
 from itcm.atomic import atomic_path
 from itcm.merge import BasePose
 from itcm.task import Task
-from sim.reach import approach_phases, physics_at, pick_phases, run_phases
+from sim.reach import Placement, ReachCheck, pick_and_place
 from sim.scene import SceneSettings
-from sim.slave import Slave
+from sim.sinks import VideoSink
 from sim.views import overview_camera, write_png
 
 
 @dataclass(frozen=True)
 class Film:
-    """What was filmed: files, the TCP error at the grasp ([m], [rad]), cup rise [m]."""
+    """What was filmed: the files and the pick and place's outcome."""
 
     video: str
     overview: str
-    grasp_error: tuple[float, float]
-    cup_rise: float
+    placement: Placement
 
 
-def film_pick(
+def film_pick_place(
     base: BasePose,
     task: Task,
     orientation: int,
     video: Path,
     overview: Path,
     scene: SceneSettings | None = None,
+    T_world_task: np.ndarray | None = None,
     fps: int = 15,
 ) -> Film:
-    """Pick at task position 0 with grasp yaw index `orientation` from `base`.
+    """Pick at task position 0 with grasp yaw index `orientation` from `base`, place at 1.
 
     Args:
-        base: base pose in the task frame (= world of the testbed), with its lift.
-        task: the task; position 0 is the pick.
+        base: base pose in the task frame, with its lift.
+        task: the task; position 0 is the pick, 1 the place.
         video, overview: output MP4 and PNG paths (written atomically).
+        scene: scene settings (a scenario's `[scene]`); None: the defaults.
+        T_world_task: (4, 4) task frame in the world (a scenario's `[task.world]`);
+            None: identity.
         fps: frames per second of the video (simulated time).
     """
-    physics = physics_at(base, scene, np.eye(4))
-    slave = Slave(physics)
-    approach = approach_phases(np.linalg.inv(base.matrix()), task, 0, orientation, 0.15, 2.0)
-    every = max(1, round(1.0 / (fps * slave.controller.dt)))
-    cup_z = physics.cup_pose()[2, 3]
-    ticks = itertools.count()
+    check = ReachCheck(scene)
     try:
         with atomic_path(video, ".mp4") as tmp:
-            writer = imageio.get_writer(
-                tmp, format="FFMPEG", fps=fps, codec="libx264", quality=7, macro_block_size=8
-            )
-
-            def frame() -> None:
-                if next(ticks) % every == 0:
-                    writer.append_data(physics.render())
-
+            sink = VideoSink(tmp, fps)
             try:
-                errors = run_phases(slave, pick_phases(approach, 0.10), frame)
+                placement = pick_and_place(
+                    check, base, task, orientation, T_world_task, sinks=[sink]
+                )
             finally:
-                writer.close()
+                sink.close()  # closed by the loop already, unless it never ran
+        physics = check.physics
         write_png(overview, physics.render(overview_camera(physics), 960, 720))
-        rise = float(physics.cup_pose()[2, 3] - cup_z)
     finally:
-        physics.close()
-    return Film(str(video), str(overview), errors["grasp"], rise)
+        check.close()
+    return Film(str(video), str(overview), placement)

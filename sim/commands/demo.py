@@ -2,7 +2,8 @@
 
 record (a short seeded sweep through the chain) → build (the ITCM) → plan (the
 paper's pick-and-place) → replay (the best and worst base pose tried in the scene
-with the table and cup, filmed from the head camera). Each step runs the same
+of the scenario's `[scene]`, the task placed by its `[task.world]`: each picks and
+places the cup, filmed from the head camera). Each step runs the same
 subcommand a user would type; every file lands in one output folder.
 """
 
@@ -22,8 +23,8 @@ from itcm.mapfile import load_map
 from itcm.merge import plan
 from itcm.task import load_task_settings
 from sim.commands.scene import render_scene, scene_settings
-from sim.film import film_pick
-from sim.reach import reach_position
+from sim.film import film_pick_place
+from sim.reach import ReachCheck, reach_position
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -60,16 +61,24 @@ def run_demo(out: Path, minutes: float, scenario: Path, shards: int) -> dict[str
         "--json",
         str(out / "plan.json"),
     )
-    task, task_map = plan(load_map(itcm_map), load_task_settings(scenario))
+    task_settings = load_task_settings(scenario)
+    task, task_map = plan(load_map(itcm_map), task_settings)
+    scene, T_world_task = scene_settings(str(scenario)), task_settings.world.matrix()
+    check = ReachCheck(scene)
+    try:
+        reaches = {
+            name: reach_position(base, task, 0, T_world_task, pick=True, check=check)
+            for name, base in (("best", task_map.best), ("worst", task_map.worst))
+        }
+    finally:
+        check.close()
     replays = {}
     for name, base in (("best", task_map.best), ("worst", task_map.worst)):
-        d = base.as_dict()
-        reaches = reach_position(base, task, 0, pick=True)
-        k = max(
-            range(len(reaches)), key=lambda i: (reaches[i].cup_rise, -reaches[i].position_error)
-        )
+        d, tries = base.as_dict(), reaches[name]
+        k = max(range(len(tries)), key=lambda i: (tries[i].cup_rise, -tries[i].position_error))
         video, overview = out / f"{name}_head_camera.mp4", out / f"{name}_overview.png"
-        film = film_pick(base, task, k, video, overview)
+        film = film_pick_place(base, task, k, video, overview, scene, T_world_task)
+        placed = film.placement
         replays[name] = {
             "base_pose_task": d,
             "reach_per_grasp_yaw_deg": {
@@ -78,19 +87,22 @@ def run_demo(out: Path, minutes: float, scenario: Path, shards: int) -> dict[str
                     "orientation_error_deg": math.degrees(r.orientation_error),
                     "cup_rise_m": r.cup_rise,
                 }
-                for r in reaches
+                for r in tries
             },
-            "filmed_grasp_yaw_deg": math.degrees(reaches[k].yaw),
+            "filmed_grasp_yaw_deg": math.degrees(tries[k].yaw),
             "video": film.video,
             "overview": film.overview,
-            "cup_rise_m": film.cup_rise,
+            "cup_rise_m": placed.reach.cup_rise,
+            "cup_distance_from_place_m": placed.cup_distance,
+            "cup_placed_inside": placed.inside,
         }
         print(
             f"\n{name}: base ({d['x']:+.2f}, {d['y']:+.2f}) m, yaw {d['yaw_deg']:+.1f}°, "
-            f"score {d['score']:.3f}; grasp yaw {math.degrees(reaches[k].yaw):+.0f}° "
-            f"reached to {reaches[k].position_error * 1e3:.1f} mm, "
-            f"{math.degrees(reaches[k].orientation_error):.1f}°; cup lifted "
-            f"{film.cup_rise * 100:.1f} cm → {film.video}"
+            f"score {d['score']:.3f}; grasp yaw {math.degrees(tries[k].yaw):+.0f}° "
+            f"reached to {tries[k].position_error * 1e3:.1f} mm, "
+            f"{math.degrees(tries[k].orientation_error):.1f}°; cup lifted "
+            f"{placed.reach.cup_rise * 100:.1f} cm, placed {placed.cup_distance * 100:.1f} cm "
+            f"from the place centre ({'inside' if placed.inside else 'outside'}) → {film.video}"
         )
     files["replay"] = replays
     with atomic_path(out / "demo.json", ".json") as tmp:
