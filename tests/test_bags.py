@@ -228,3 +228,29 @@ def test_bad_arguments_are_clear_errors(tmp_path: Path) -> None:
             bag.write_master_many(stamps, poses[:2], [True] * 3, [False] * 3)
     assert _topics(tmp_path / "run") == [JOINT_STATES_TOPIC]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_pose_topics_round_trip_and_refuse_bad_poses(tmp_path: Path) -> None:
+    n = 12
+    T = np.tile(np.eye(4), (n, 1, 1))
+    T[:, :3, :3] = Rotation.random(n, random_state=5).as_matrix()
+    T[:, :3, 3] = np.random.default_rng(6).uniform(-1.0, 1.0, (n, 3))
+    stamps = T0_NS + DT_NS * np.arange(n)
+    with BagWriter(tmp_path / "run", NAMES) as bag:
+        bag.write_joint_state(int(stamps[0]), np.zeros(len(NAMES)))
+        bag.write_poses("/truth/tcp_pose", "base_footprint", stamps[:5], T[:5])
+        bag.write_poses("/truth/tcp_pose", "base_footprint", stamps[5:], T[5:])
+        bad = T[:1].copy()
+        bad[0, 0, 0] = 2.0
+        with pytest.raises(InvalidSetting, match="/truth/x at stamp"):
+            bag.write_poses("/truth/x", "base_footprint", stamps[:1], bad)
+        with pytest.raises(InvalidSetting, match="own method"):
+            bag.write_poses(MASTER_POSE_TOPIC, MASTER_FRAME, stamps[:1], T[:1])
+    poses = _messages(tmp_path / "run", "/truth/tcp_pose")
+    assert [t for t, _, _ in poses] == stamps.tolist()
+    for (_, _, pose), Tk in zip(poses, T, strict=True):
+        assert pose.header.frame_id == "base_footprint"
+        o, p = pose.pose.orientation, pose.pose.position
+        R = Rotation.from_quat([o.x, o.y, o.z, o.w]).as_matrix()
+        np.testing.assert_allclose(R, Tk[:3, :3], rtol=0, atol=1e-12)
+        np.testing.assert_allclose([p.x, p.y, p.z], Tk[:3, 3], rtol=0, atol=1e-12)
