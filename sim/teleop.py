@@ -218,6 +218,7 @@ class TeleopLoop:
         self.window_pen: PenSamples | None = None
         self.window_end = False
         self._k = 0  # period within the window
+        # before the first update: pen level at the workspace centre, buttons released
         self._pen = MasterState(np.eye(4), False, False, np.zeros(3))
 
     # -- clock -----------------------------------------------------------------
@@ -256,6 +257,7 @@ class TeleopLoop:
         )
 
     def truth(self) -> Truth:
+        """The simulator's ground truth now (copies)."""
         p = self.physics
         cup = p.in_base(p.cup_pose()) if p.settings.furniture else None
         return Truth(p.in_base(p.tcp_pose()), cup, p.joint_positions())

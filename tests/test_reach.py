@@ -12,8 +12,20 @@ from rosbags.highlevel import AnyReader
 from itcm.grid import Grid
 from itcm.merge import BasePose
 from itcm.task import TaskSettings, make_task
-from sim.reach import ReachCheck, pick_and_place, reach_position
-from sim.scene import BASE_JOINTS, SceneSettings, base_pose_from_task
+from sim.reach import (
+    ReachCheck,
+    approach_phases,
+    pick_and_place,
+    pick_phases,
+    reach_position,
+)
+from sim.scene import (
+    BASE_JOINTS,
+    GRIPPER_CLOSED,
+    GRIPPER_OPEN,
+    SceneSettings,
+    base_pose_from_task,
+)
 from sim.sinks import TRUTH_CUP_TOPIC, BagSink
 
 SCENE = SceneSettings()
@@ -68,3 +80,24 @@ def test_pick_and_place_from_the_expert_pose_through_the_master(check, tmp_path)
     assert {"/master/pose", "/master/buttons", "/joint_states", "/truth/tcp_pose"} < topics
     T_base_cup = check.physics.in_base(check.physics.cup_pose())
     np.testing.assert_allclose([last.x, last.y, last.z], T_base_cup[:3, 3], atol=1e-6)
+
+
+def test_the_pen_through_the_master_drives_the_slave_as_its_goals_would(check):
+    """Independent of the loop: stepping the slave on the phases' goals directly gives
+    the errors the scripted pen gives through the master's mapping (to roundoff)."""
+    T_base_task = np.linalg.inv(EXPERT.matrix())
+    phases = pick_phases(approach_phases(T_base_task, TASK, 0, 0, 0.15, 2.0), 0.10)
+    check.place_robot(EXPERT, np.eye(4))
+    direct = {}
+    for phase in phases:
+        check.physics.set_gripper(GRIPPER_CLOSED if phase.grip else GRIPPER_OPEN, teleport=False)
+        for _ in range(round(phase.seconds / check.slave.controller.dt)):
+            check.slave.step(phase.T_base_goal)
+        direct[phase.name] = (*check.slave.tcp_error(phase.T_base_goal), check.cup_z())
+    check.place_robot(EXPERT, np.eye(4))
+    looped = check.run(phases)
+    for name, (pos, ang, cup_z) in direct.items():
+        end = looped[name]
+        assert end.position_error == pytest.approx(pos, abs=1e-6), name
+        assert end.orientation_error == pytest.approx(ang, abs=1e-6), name
+        assert end.cup_z == pytest.approx(cup_z, abs=1e-6), name

@@ -18,6 +18,7 @@ from sim.physics import Physics
 from sim.reach import ReachCheck, approach_phases, pick_phases, script_master
 from sim.scene import SceneSettings, base_pose_from_task
 from sim.scripted import Phase, ScriptedOperator
+from sim.sinks import MetricsSink
 from sim.slave import Slave
 from sim.sweep import Sweep, SweepOperator, SweepSettings
 from sim.teleop import LoopSettings, Percept, TeleopLoop
@@ -220,3 +221,26 @@ def test_master_feels_the_weight_of_the_lifted_cup():
 def _expert() -> BasePose:
     s = SceneSettings()
     return BasePose(*base_pose_from_task(s.expert_task), s.lift, math.nan)
+
+
+def test_metrics_sink_measures_the_pen_and_tcp_paths(free_physics):
+    """The pen jumps once between two held poses: its path is that jump exactly; the
+    TCP follows along at least the goals' distance and ends on the goal."""
+    free_physics.reset()
+    slave = Slave(free_physics)
+    T_a = free_physics.in_base(free_physics.tcp_pose())
+    T_b = T_a.copy()
+    T_b[:3, 3] += [0.05, -0.10, 0.05]
+    phases = [Phase("a", T_a, 0.4, False), Phase("b", T_b, 1.6, False)]
+    settings = script_master(phases)
+    metrics = MetricsSink()
+    loop = TeleopLoop(ScriptedOperator(phases, settings), MasterDevice(settings), slave, [metrics])
+    with loop:
+        loop.run(2.0)
+    summary = metrics.summary()
+    jump = np.linalg.norm(T_b[:3, 3] - T_a[:3, 3]) / settings.scale
+    assert summary["pen_path_m"] == pytest.approx(jump, rel=1e-12)
+    distance = float(np.linalg.norm(T_b[:3, 3] - T_a[:3, 3]))
+    assert distance - 0.01 <= summary["tcp_path_m"] <= 1.5 * distance
+    assert summary["tracking_error_m"] < 0.01 < summary["max_tracking_error_m"]
+    assert summary["max_force_n"] == 0.0  # free space: nothing touched
