@@ -133,6 +133,10 @@ class LoopSettings:
     Attributes:
         perception: render the head camera (RGB and segmentation) for the operator at
             every operator update; off, `Percept.camera` is None.
+        perception_rgb: with perception, render the RGB image too; off, `rgb` is an
+            empty (0, 0, 3) array (an operator that reads the segmentation only saves
+            the RGB frame, several times the cost of a segmentation frame with the
+            lamp's shadows in software GL).
         force_scale: master force per slave contact force [N/N]. 0.1 maps the ~30 N a
             firm push of the arm on the table gives onto the Touch's 3.3 N (chosen here,
             the thesis gives no figure).
@@ -141,6 +145,7 @@ class LoopSettings:
     """
 
     perception: bool = False
+    perception_rgb: bool = True
     force_scale: float = 0.1
     force_limit: float = 3.3
 
@@ -266,7 +271,7 @@ class TeleopLoop:
         """The head camera now: RGB, segmentation, field of view, pose in the base."""
         p = self.physics
         return CameraFrame(
-            rgb=p.render(),
+            rgb=p.render() if self.settings.perception_rgb else np.zeros((0, 0, 3), np.uint8),
             segmentation=p.render_segmentation(),
             fovy=math.radians(p.settings.camera.fovy_deg),
             T_base_cam=p.in_base(p.camera_pose()),

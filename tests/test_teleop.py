@@ -186,6 +186,11 @@ def test_head_camera_frame_sees_the_cup_where_its_pose_projects_it():
         assert geom_type == 5  # mjOBJ_GEOM
         assert physics.model.geom(int(geom_id)).name.startswith("cup_")
         assert not np.shares_memory(cam.rgb, physics.render())
+        now = loop.percept().camera
+        loop.settings = LoopSettings(perception=True, perception_rgb=False)
+        only = loop.percept().camera
+        assert only.rgb.shape == (0, 0, 3)
+        np.testing.assert_array_equal(only.segmentation, now.segmentation)
     finally:
         check.close()
 
