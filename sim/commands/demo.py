@@ -26,7 +26,7 @@ from sim.commands.scene import render_scene, scene_settings
 from sim.film import film_pick_place
 from sim.reach import ReachCheck, reach_position
 
-SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 
 def _run(*args: str) -> None:
