@@ -180,7 +180,8 @@ class SweepOperator:
 
     def act(self, percept: Percept, t: np.ndarray) -> PenSamples:
         """The schedule's pen samples at times t (N,) [s]."""
-        self._finished = bool(t[-1] >= self.sweep.duration)
+        sample = 1.0 / self.sweep.master.rate_hz  # [s]
+        self._finished = bool(t[-1] + 1.5 * sample >= self.sweep.duration)  # next: past it
         return self.sweep.pen(t)
 
     @property

@@ -70,3 +70,18 @@ def test_sweep_settings_are_checked():
         SweepSettings(yaw_span=1.5)
     with pytest.raises(InvalidSetting):
         Sweep(MASTER, SweepSettings(), 0.0)
+
+
+def test_sweep_operator_plays_the_schedule_until_its_end():
+    from sim.sweep import SweepOperator
+
+    sweep = Sweep(MASTER, SweepSettings(strategy="random", seed=3), 2.0)
+    operator = SweepOperator(sweep)
+    t = np.arange(0.0, 1.0, 0.001)
+    pen = operator.act(None, t)
+    np.testing.assert_array_equal(pen.position, sweep.pen(t).position)
+    assert not operator.finished
+    operator.act(None, t + 1.0)  # its last sample is the schedule's last before 2 s
+    assert operator.finished
+    with pytest.raises(InvalidSetting):
+        SweepOperator(sweep, update_hz=0.0)
