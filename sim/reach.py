@@ -13,6 +13,7 @@ simulated robot, not on the controller's model.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -127,11 +128,23 @@ def _moved(T: np.ndarray, d: Sequence[float] | np.ndarray) -> np.ndarray:
 
 
 def script_master(phases: Sequence[Phase]) -> MasterSettings:
-    """The master for a scripted trial: unfiltered (full 6-D goals), its workspace centred
-    on the middle of the phases' goals so that they all lie in the pen's reach."""
+    """The master for a scripted trial, so that the master passes every goal unchanged.
+
+    Unfiltered (full 6-D goals), its workspace centred on the middle of the phases'
+    goals, the Touch's scale unless the goals need a larger one to lie in its
+    workspace, and no yaw stops (the reach check tries the robot, not the pen's gimbal).
+    """
     p = np.stack([ph.T_base_goal[:3, 3] for ph in phases])
     centre = (p.min(axis=0) + p.max(axis=0)) / 2
-    return MasterSettings(filter=False, slave_origin=tuple(float(v) for v in centre))
+    touch = MasterSettings()
+    need = float(np.max(np.abs(p - centre) / touch.half_workspace))
+    return dataclasses.replace(
+        touch,
+        filter=False,
+        slave_origin=tuple(float(v) for v in centre),
+        scale=max(touch.scale, need),
+        yaw_limits=(-math.pi, math.pi),
+    )
 
 
 class ReachCheck:

@@ -12,12 +12,14 @@ from rosbags.highlevel import AnyReader
 from itcm.grid import Grid
 from itcm.merge import BasePose
 from itcm.task import TaskSettings, make_task
+from sim.master import MasterDevice
 from sim.reach import (
     ReachCheck,
     approach_phases,
     pick_and_place,
     pick_phases,
     reach_position,
+    script_master,
 )
 from sim.scene import (
     BASE_JOINTS,
@@ -26,6 +28,7 @@ from sim.scene import (
     SceneSettings,
     base_pose_from_task,
 )
+from sim.scripted import Phase, ScriptedOperator
 from sim.sinks import TRUTH_CUP_TOPIC, BagSink
 
 SCENE = SceneSettings()
@@ -101,3 +104,20 @@ def test_the_pen_through_the_master_drives_the_slave_as_its_goals_would(check):
         assert end.position_error == pytest.approx(pos, abs=1e-6), name
         assert end.orientation_error == pytest.approx(ang, abs=1e-6), name
         assert end.cup_z == pytest.approx(cup_z, abs=1e-6), name
+
+
+def test_the_scripted_pen_reaches_every_goal_through_the_master():
+    """Goals far apart and turned past the Touch's yaw stops come out of the master's
+    mapping as they went into the script."""
+    rng = np.random.default_rng(4)
+    goals = np.tile(np.eye(4), (6, 1, 1))
+    yaw = np.array([0.0, 2.9, -3.0, 1.0, -1.5, math.pi - 1e-9])
+    goals[:, 0, 0], goals[:, 0, 1] = np.cos(yaw), -np.sin(yaw)
+    goals[:, 1, 0], goals[:, 1, 1] = np.sin(yaw), np.cos(yaw)
+    goals[:, :3, 3] = rng.uniform([-0.5, -1.0, 0.1], [1.5, 1.0, 1.4], (6, 3))
+    phases = [Phase(str(i), T, 0.1, False) for i, T in enumerate(goals)]
+    settings = script_master(phases)
+    t = np.arange(0.0, 0.6, 0.001)
+    pen = ScriptedOperator(phases, settings).act(None, t)
+    out = MasterDevice(settings).goals(pen, np.eye(4))
+    np.testing.assert_allclose(out[::100], goals, atol=1e-12)
