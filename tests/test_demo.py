@@ -3,6 +3,7 @@ decode, and numbers in `demo.json` that agree with the plan."""
 
 from __future__ import annotations
 
+import argparse
 import functools
 import json
 
@@ -13,7 +14,8 @@ import sim.commands.demo
 from itcm.mapfile import load_map
 from itcm.merge import plan
 from itcm.scenario import load_task_settings
-from sim.film import film_pick
+from sim.commands.demo import add_demo_command
+from sim.film import film_pick_place
 from tests.paths import SCENARIOS
 
 pytestmark = pytest.mark.slow  # about 40 s of CPU: a sweep, a build, a plan, two films
@@ -27,7 +29,7 @@ def demo(tmp_path_factory):
     """The demo on a 1.5-min sweep in 2 shards, filmed at 3 frames/s (default 15) for speed."""
     out = tmp_path_factory.mktemp("demo") / "out"
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(sim.commands.demo, "film_pick", functools.partial(film_pick, fps=3))
+        mp.setattr(sim.commands.demo, "film_pick_place", functools.partial(film_pick_place, fps=3))
         summary = sim.commands.demo.run_demo(out, MINUTES, SCENARIO, shards=2)
     return out, summary
 
@@ -79,3 +81,11 @@ def test_demo_numbers_agree_with_the_plan(demo):
         # The film and the reach drive the same seeded scene: the same cup rise.
         assert replay["cup_rise_m"] == pytest.approx(filmed["cup_rise_m"], abs=2e-3)
     assert planned["best"]["task"]["score"] >= planned["worst"]["task"]["score"]
+
+
+def test_default_scenario_is_the_repositorys_pick_and_place():
+    parser = argparse.ArgumentParser()
+    add_demo_command(parser.add_subparsers())
+    args = parser.parse_args(["demo"])
+    assert args.scenario == str(SCENARIOS / "pick_and_place.toml")
+    assert (SCENARIOS / "pick_and_place.toml").is_file()
