@@ -36,7 +36,12 @@ class RenderingUnavailable(ItcmError):
 
 
 def probe_egl() -> str | None:
-    """None if an EGL device display initialises, else why not."""
+    """None if an EGL device display initialises, else why not.
+
+    The display is left initialised: EGL has one display per device and process,
+    so terminating it would also end the one a `mujoco.Renderer` already uses.
+    `mujoco.egl` initialises it again (a no-op) and terminates it at exit.
+    """
     try:
         egl = ctypes.CDLL("libEGL.so.1")
     except OSError as err:
@@ -53,7 +58,6 @@ def probe_egl() -> str | None:
     pointer = ctypes.c_void_p
     get_display = ctypes.CFUNCTYPE(pointer, ctypes.c_uint, pointer, pointer)(display_ptr)
     egl.eglInitialize.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
-    egl.eglTerminate.argtypes = [ctypes.c_void_p]
     devices = (ctypes.c_void_p * MAX_EGL_DEVICES)()
     count = ctypes.c_int(0)
     if not query(MAX_EGL_DEVICES, devices, ctypes.byref(count)) or count.value == 0:
@@ -61,7 +65,6 @@ def probe_egl() -> str | None:
     for device in devices[: count.value]:
         display = get_display(EGL_PLATFORM_DEVICE_EXT, device, None)
         if display and egl.eglInitialize(display, None, None):
-            egl.eglTerminate(display)
             return None
     return f"EGL: none of {count.value} devices initialises"
 

@@ -6,6 +6,8 @@ import os
 import subprocess
 import sys
 
+import numpy as np
+
 from sim import gl
 from tests.paths import ROOT
 
@@ -73,3 +75,18 @@ def test_probes_agree_with_the_backend_in_use():
     """The test session renders with MUJOCO_GL (conftest: egl); its probe finds it working."""
     probe = dict(gl.PROBES)[os.environ["MUJOCO_GL"]]
     assert probe() is None
+
+
+def test_probing_again_keeps_an_open_renderer_working():
+    """EGL has one display per device and process: a probe must not end the renderer's."""
+    from sim.physics import Physics
+
+    physics = Physics()
+    try:
+        before = physics.render(width=64, height=48)
+        assert dict(gl.PROBES)[os.environ["MUJOCO_GL"]]() is None
+        physics.close()
+        physics = Physics()
+        np.testing.assert_array_equal(physics.render(width=64, height=48), before)
+    finally:
+        physics.close()
