@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -70,10 +69,13 @@ def test_plan_without_a_common_base_is_a_clear_error(tmp_path, capsys):
     save_map(_ring_map(), tmp_path / "ring.npz")
     scenario = tmp_path / "far.toml"
     scenario.write_text("[task]\n[task.pick_and_place]\nplace_xy = [0.0, -3.0]\n")
-    argv = ["plan", str(scenario), "--map", str(tmp_path / "ring.npz"), "--json", "x.json"]
+    out = tmp_path / "x.json"
+    argv = ["plan", str(scenario), "--map", str(tmp_path / "ring.npz"), "--json", str(out)]
+    before = sorted(p.name for p in tmp_path.iterdir())
     assert main(argv) == 2
     assert "position 1 at (0.000, -3.000, 0.410)" in capsys.readouterr().err
-    assert not Path("x.json").exists()
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
 
 
 def test_plan_refuses_a_map_of_another_robot(tmp_path, capsys):
