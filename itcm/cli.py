@@ -23,6 +23,8 @@ BUILTIN_COMMANDS: tuple[tuple[str, str, str, str | None], ...] = (
     ("build", "itcm.commands.build", "add_build_command", None),
     ("export", "itcm.commands.build", "add_export_command", None),
     ("plan", "itcm.commands.plan", "add_plan_command", None),
+    ("kinematic-map", "itcm.commands.kinematic_map", "add_kinematic_map_command", None),
+    ("compare", "itcm.commands.compare", "add_compare_command", None),
     ("scene", "sim.commands.scene", "add_scene_command", "sim"),
     ("record", "sim.commands.record", "add_record_command", "sim"),
     ("demo", "sim.commands.demo", "add_demo_command", "sim"),

@@ -168,6 +168,22 @@ class TiagoKinematics:
             q[self._idx_q[name]] = value
         return q
 
+    def configurations(
+        self,
+        q_arm: np.ndarray,
+        lift: float | np.ndarray = 0.0,
+        head: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Pinocchio configuration vectors (N, nq) of arms (N, 7), lifts [m], heads (N, 2)."""
+        q_arm = np.atleast_2d(np.asarray(q_arm, float))
+        n = q_arm.shape[0]
+        Q = np.tile(pin.neutral(self.model), (n, 1))
+        Q[:, [self._idx_q[name] for name in ARM_JOINTS]] = q_arm
+        Q[:, self._idx_q[LIFT_JOINT]] = np.broadcast_to(np.asarray(lift, float), (n,))
+        if head is not None:
+            Q[:, [self._idx_q[name] for name in HEAD_JOINTS]] = np.broadcast_to(head, (n, 2))
+        return Q
+
     def _chain(self, frame: str) -> tuple[list[int], pin.SE3]:
         """Joint ids from the root to `frame`'s parent joint, and the frame placement."""
         fr = self.model.frames[self.frame_id(frame)]
@@ -245,6 +261,12 @@ class TiagoKinematics:
         frame origin, ω [rad/s] the angular velocity, both in `base_footprint` axes,
         per unit rate of `arm_1_joint` … `arm_7_joint`.
         """
+        return self.pose_and_jacobian(q_arm, frame, lift)[1]
+
+    def pose_and_jacobian(
+        self, q_arm: np.ndarray, frame: str = TCP_FRAME, lift: float | np.ndarray = 0.0
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Poses `T_base_frame` (N, 4, 4) and `arm_jacobian`s (N, 6, 7) in one chain walk."""
         T, joint_poses, _ = self._walk(frame, np.atleast_2d(q_arm), lift, None)
         p = T[:, :3, 3]
         J = np.zeros((T.shape[0], 6, 7))
@@ -257,7 +279,7 @@ class TiagoKinematics:
                 J[:, 3:, i] = axis
             else:
                 J[:, :3, i] = axis
-        return J
+        return T, J
 
     def camera_pose(self, head: np.ndarray | None = None, lift: float = 0.0) -> np.ndarray:
         """Pose `T_base_cam` (4, 4) of `xtion_rgb_optical_frame` (z forward, y down)."""
