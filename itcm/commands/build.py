@@ -1,11 +1,13 @@
 """`itcm build`: recordings → ITCM file; `itcm export`: a map file → text and PNG.
 
-    itcm build BAGS... --out MAP [--scenario FILE] [--png PATH] [--text PATH]
-    itcm export MAP [--text PATH] [--png PATH]
+    itcm build BAGS... --out MAP [--scenario FILE] [--png PATH] [--slices PATH] [--text PATH]
+    itcm export MAP [--text PATH] [--png PATH] [--slices PATH]
 
 A scenario file's `[build]` table sets `BuildSettings`, its `[robot]` table
 `RobotSettings`. Every output is written atomically, and only after the whole map
-is built, so a bad recording leaves no file behind.
+is built, so a bad recording leaves no file behind. Recordings at several lifts are
+kept apart (`itcm.lifts`): each file's lift and base layer is printed, and lifts
+that would share a layer are refused.
 """
 
 from __future__ import annotations
@@ -20,11 +22,13 @@ import numpy as np
 
 from itcm.builder import BuildSettings, build_map
 from itcm.errors import InvalidSetting
+from itcm.lifts import file_lifts
 from itcm.map import ItcmMap
 from itcm.mapfile import export_text, load_map, save_map
-from itcm.plot import plot_map
+from itcm.plot import plot_map, plot_map_slices
 from itcm.recording import expand_paths, load_recording
 from itcm.robot import RobotSettings, TiagoKinematics
+from itcm.selection import cell_offsets
 from itcm.settings import from_dict, load_toml
 
 
@@ -63,6 +67,14 @@ def summary(itcm_map: ItcmMap, seconds: float | None = None) -> str:
         "mean offset from the cell centres: x {:.4f} m, y {:.4f} m, z {:.4f} m, "
         "rotation {:.3f} rad".format(*meta.centre_error, meta.centre_angle),
     ]
+    if len(itcm_map):
+        dp, angle = cell_offsets(itcm_map.grid, itcm_map.cells, itcm_map.T_tcp_base)
+        lines.append(
+            "largest offset from the cell centres: x {:.4f} m, y {:.4f} m, z {:.4f} m, "
+            "total {:.4f} m, rotation {:.3f} rad".format(
+                *np.abs(dp).max(axis=0), np.linalg.norm(dp, axis=1).max(), angle.max()
+            )
+        )
     if seconds is not None:
         lines.append(f"built in {seconds:.2f} s")
     return "\n".join(lines)
@@ -81,6 +93,8 @@ def build_and_write(
     sources: Sequence[str] = (),
     png: str | Path | None = None,
     text: str | Path | None = None,
+    reference_lift: float | None = None,
+    slices: str | Path | None = None,
 ) -> tuple[ItcmMap, float]:
     """Build the map of samples (see `build_map`), then write `out` and the extras.
 
@@ -88,7 +102,7 @@ def build_and_write(
     time [s].
     """
     start = time.perf_counter()
-    itcm_map = build_map(q_arm, lift, kinematics, settings, sources)
+    itcm_map = build_map(q_arm, lift, kinematics, settings, sources, reference_lift)
     seconds = time.perf_counter() - start
     _stage(f"writing {out}")
     save_map(itcm_map, out)
@@ -96,6 +110,8 @@ def build_and_write(
         export_text(itcm_map, text)
     if png:
         plot_map(itcm_map, png)
+    if slices:
+        plot_map_slices(itcm_map, slices)
     return itcm_map, seconds
 
 
@@ -103,33 +119,43 @@ def run_build(args: argparse.Namespace) -> int:
     settings, robot = load_scenario(args.scenario)
     paths = expand_paths(args.bags)
     _stage(f"reading {len(paths)} recording(s)")
-    recording = load_recording(paths)
-    _stage(
-        f"building the map from {len(recording)} samples "
-        f"({recording.duration_s / 60:.1f} min of recording)"
+    recordings = [load_recording([p]) for p in paths]
+    sources = [s for r in recordings for s in r.sources]
+    lifts = [r.lift() for r in recordings]
+    reference_lift, per_file = file_lifts(
+        lifts, sources, settings.grid.step, settings.lift_tolerance
     )
+    for f in per_file:
+        _stage(f.line())
+    n = sum(len(r) for r in recordings)
+    minutes = sum(r.duration_s for r in recordings) / 60
+    _stage(f"building the map from {n} samples ({minutes:.1f} min of recording)")
     itcm_map, seconds = build_and_write(
-        recording.arm(),
-        recording.lift(),
+        np.concatenate([r.arm() for r in recordings]),
+        np.concatenate(lifts),
         TiagoKinematics(robot),
         settings,
         args.out,
-        recording.sources,
+        sources,
         args.png,
         args.text,
+        reference_lift,
+        args.slices,
     )
     print(summary(itcm_map, seconds))
     return 0
 
 
 def run_export(args: argparse.Namespace) -> int:
-    if not (args.text or args.png):
-        raise InvalidSetting("give --text PATH and/or --png PATH")
+    if not (args.text or args.png or args.slices):
+        raise InvalidSetting("give --text PATH, --png PATH and/or --slices PATH")
     itcm_map = load_map(args.map)
     if args.text:
         export_text(itcm_map, args.text)
     if args.png:
         plot_map(itcm_map, args.png)
+    if args.slices:
+        plot_map_slices(itcm_map, args.slices)
     print(summary(itcm_map))
     return 0
 
@@ -144,6 +170,7 @@ def add_build_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, metavar="MAP", help="map file to write (.npz)")
     p.add_argument("--scenario", metavar="FILE", help="scenario TOML ([build], [robot])")
     p.add_argument("--png", metavar="PATH", help="also write a top-down picture")
+    p.add_argument("--slices", metavar="PATH", help="also write one slice per grasp yaw (PNG)")
     p.add_argument("--text", metavar="PATH", help="also write the thesis' text format")
     p.set_defaults(func=run_build)
 
@@ -157,4 +184,5 @@ def add_export_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("map", metavar="MAP", help="map file written by `itcm build`")
     p.add_argument("--text", metavar="PATH", help="text map to write")
     p.add_argument("--png", metavar="PATH", help="picture to write")
+    p.add_argument("--slices", metavar="PATH", help="one slice per grasp yaw to write (PNG)")
     p.set_defaults(func=run_export)
