@@ -37,12 +37,14 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
+from itcm.cellset import task_keys
 from itcm.collision import SelfCollision
 from itcm.errors import InvalidSetting, NoFeasibleBase
 from itcm.ik import IkSettings, WristReach, solve_ik
-from itcm.merge import TaskMap, task_keys
 from itcm.robot import TiagoKinematics
-from itcm.task import Task, TaskSettings
+from itcm.task import Task
+from itcm.task_settings import TaskSettings
+from itcm.taskmap import TaskMap
 
 
 @dataclass(frozen=True)

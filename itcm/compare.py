@@ -21,8 +21,10 @@ from matplotlib.patches import Rectangle
 from itcm.atomic import atomic_path
 from itcm.errors import NoFeasibleBase
 from itcm.map import ItcmMap
-from itcm.merge import TaskMap, plan
-from itcm.task import Task, TaskSettings
+from itcm.merge import plan
+from itcm.task import Task
+from itcm.task_settings import TaskSettings
+from itcm.taskmap import TaskMap
 
 
 @dataclass(frozen=True)

@@ -20,12 +20,12 @@ from typing import Literal
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from itcm.builder import rigid_inverse
 from itcm.collision import SelfCollision
 from itcm.grid import Grid
 from itcm.ik import IkSettings, solve_ik
 from itcm.map import ItcmMap
 from itcm.robot import TiagoKinematics
+from itcm.transforms import rigid_inverse
 
 
 @dataclass(frozen=True)

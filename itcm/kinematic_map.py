@@ -42,21 +42,16 @@ from typing import Literal
 
 import numpy as np
 
-from itcm.builder import (
-    BuildSettings,
-    cell_offsets,
-    closeness_from_offsets,
-    rigid_inverse,
-    select_nearest,
-    view_cone,
-)
+from itcm.build_settings import BuildSettings
 from itcm.collision import SelfCollision
 from itcm.errors import InvalidSetting
 from itcm.grid import Grid
 from itcm.ik import IkSettings, WristReach, solve_ik
 from itcm.map import ItcmMap, MapMeta
 from itcm.robot import TCP_FRAME, RobotSettings, TiagoKinematics
-from itcm.scores import joint_limit_penalty, manipulability, minmax, visibility
+from itcm.scoring import normalise, score_samples
+from itcm.selection import cell_offsets, nearness, select_nearest
+from itcm.transforms import rigid_inverse
 
 Kind = Literal["icm", "ihcm"]
 
@@ -196,9 +191,7 @@ class KinematicSampler:
         ok = np.flatnonzero(r.success)
         T = self.kinematics.fk(TCP_FRAME, r.q[ok], s.lift).reshape(-1, 4, 4)
         T_tcp_base = rigid_inverse(T)
-        closeness = closeness_from_offsets(
-            self.grid, *cell_offsets(self.grid, cells[ok], T_tcp_base)
-        )
+        closeness = nearness(self.grid, *cell_offsets(self.grid, cells[ok], T_tcp_base))
         return _nearest(
             BatchResult(
                 r.q[ok],
@@ -242,7 +235,7 @@ class KinematicSampler:
         idx = np.flatnonzero(self.usable(q, T))
         T_tcp_base = rigid_inverse(T[idx])
         cells = self.grid.cells(T_tcp_base)
-        closeness = closeness_from_offsets(self.grid, *cell_offsets(self.grid, cells, T_tcp_base))
+        closeness = nearness(self.grid, *cell_offsets(self.grid, cells, T_tcp_base))
         return _nearest(
             BatchResult(
                 q[idx],
@@ -328,20 +321,9 @@ def score_kinematic(
         raise InvalidSetting(f"kinematic map kind must be 'icm' or 'ihcm', got {kind!r}")
     grid = settings.build.map_grid()
     q, T = kept.q, kept.T_base_tcp
-    J = kinematics.arm_jacobian(q, TCP_FRAME, settings.lift)
-    w_c = manipulability(J) * joint_limit_penalty(
-        q, kinematics.arm_lower, kinematics.arm_upper, settings.build.penalty_k
-    )
-    manip = minmax(w_c)
-    if kind == "ihcm":
-        p_sh = T[:, :3, 3] - kinematics.shoulder_position(settings.lift)
-        visib = minmax(
-            visibility(
-                p_sh, kinematics.camera_position_shoulder(), view_cone(kinematics, settings.build)
-            )
-        )
-        score = 0.5 * (manip + visib)
-    else:
+    lift = np.full(len(q), settings.lift)
+    score, manip, visib = normalise(score_samples(kinematics, q, lift, T[:, :3, 3], settings.build))
+    if kind == "icm":
         visib = np.zeros_like(manip)
         score = manip
     T_tcp_base = rigid_inverse(T)

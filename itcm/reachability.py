@@ -20,12 +20,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from itcm.cellset import task_keys
 from itcm.errors import NoFeasibleBase
 from itcm.grid import Grid
 from itcm.kinematic_map import KinematicMapSettings, KinematicSampler
-from itcm.merge import TaskMap, task_keys
 from itcm.robot import TCP_FRAME, RobotSettings
-from itcm.task import Task, TaskSettings
+from itcm.task import Task
+from itcm.task_settings import TaskSettings
+from itcm.taskmap import TaskMap
 
 
 @dataclass(frozen=True)

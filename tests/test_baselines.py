@@ -8,14 +8,15 @@ import numpy as np
 import pytest
 
 from itcm.arplace import Arplace, ArplaceSettings, contains, facing_pose, propose
-from itcm.builder import rigid_inverse
 from itcm.grid import Grid
 from itcm.ik import IkSettings
 from itcm.kinematic_map import KinematicMapSettings
 from itcm.reachability import ReachabilityIndex, reachability_index, rotation_cells
 from itcm.reachability import propose as propose_index
 from itcm.robot import TiagoKinematics
-from itcm.task import TaskSettings, make_task
+from itcm.task import make_task
+from itcm.task_settings import TaskSettings
+from itcm.transforms import rigid_inverse
 
 GRID = Grid(0.05, math.pi / 8, -0.41)
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from itcm.builder import rigid_inverse
 from itcm.groundtruth import Confusion, decide, draw_poses, map_says
 from itcm.ik import IkSettings
 from itcm.robot import TCP_FRAME, TiagoKinematics
+from itcm.transforms import rigid_inverse
 from tests.maps import GRID, level_map
 
 
