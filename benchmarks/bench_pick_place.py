@@ -27,7 +27,7 @@ from itcm.mapfile import load_map
 from itcm.merge import BasePose, plan
 from itcm.recording import load_recording
 from itcm.robot import TiagoKinematics
-from itcm.task import load_task_settings
+from itcm.scenario import load_task_settings
 from sim.commands.scene import scene_settings
 from sim.reach import ReachCheck, pick_and_place
 from sim.recorder import RecordSettings, record

@@ -25,6 +25,8 @@ BUILTIN_COMMANDS: tuple[tuple[str, str, str, str | None], ...] = (
     ("export", "itcm.commands.build", "add_export_command", None),
     ("plan", "itcm.commands.plan", "add_plan_command", None),
     ("metrics", "itcm.commands.metrics", "add_metrics_command", None),
+    ("kinematic-map", "itcm.commands.kinematic_map", "add_kinematic_map_command", None),
+    ("compare", "itcm.commands.compare", "add_compare_command", None),
     ("scene", "sim.commands.scene", "add_scene_command", "sim"),
     ("record", "sim.commands.record", "add_record_command", "sim"),
     ("demo", "sim.commands.demo", "add_demo_command", "sim"),
@@ -41,21 +43,25 @@ def _missing_extra(name: str, extra: str, missing: str) -> Callable[[argparse.Na
     return run
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The `itcm` parser; with `only` (a built-in subcommand's name) just that one is
+    imported and added, so `itcm build` does not pay for MuJoCo's import."""
     parser = argparse.ArgumentParser(
         prog="itcm",
         description="Inverse Telemanipulation Capability Maps: record → build → plan → replay.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     unavailable = []
-    for name, module, function, extra in BUILTIN_COMMANDS:
+    builtins = [c for c in BUILTIN_COMMANDS if only in (None, c[0])]
+    for name, module, function, extra in builtins:
         try:
             getattr(importlib.import_module(module), function)(sub)
         except ImportError as err:
             unavailable.append(f"{name} ({err.name} missing)")
             p = sub.add_parser(name, help=f"unavailable: needs the [{extra}] extra", add_help=False)
             p.set_defaults(func=_missing_extra(name, extra or "sim", str(err.name)), any_args=True)
-    for ep in sorted(entry_points(group="itcm.commands"), key=lambda e: e.name):
+    plugins = [] if builtins and only else entry_points(group="itcm.commands")
+    for ep in sorted(plugins, key=lambda e: e.name):
         try:
             ep.load()(sub)
         except ImportError as err:
@@ -67,7 +73,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (2 for a clear error)."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    first = next((a for a in argv if not a.startswith("-")), None)
+    parser = build_parser(first if first in {c[0] for c in BUILTIN_COMMANDS} else None)
     args, unknown = parser.parse_known_args(argv)
     if unknown and not getattr(args, "any_args", False):  # an unavailable command takes any
         parser.error(f"unrecognized arguments: {' '.join(unknown)}")

@@ -68,7 +68,8 @@ class ItcmMap:
     Attributes:
         grid: the grid of `cells`.
         cells: (M, 6) int64 cell indices (see `itcm.grid`), unique, sorted by key.
-        score: (M,) combined score in [0, 1] (the mean of `manip` and `visib`).
+        score: (M,) combined score in [0, 1] (the mean of `manip` and `visib`; for an
+            ICM, which has no visibility term, `manip` itself, `visib` being 0).
         manip: (M,) normalised penalised manipulability in [0, 1].
         visib: (M,) normalised visibility in [0, 1].
         T_tcp_base: (M, 4, 4) pose of the base in the TCP frame of the sample kept

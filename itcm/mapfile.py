@@ -69,7 +69,8 @@ def _meta_from_json(d: dict[str, Any], path: Path) -> MapMeta:
 def _check_consistent(path: Path, grid: Grid, meta: MapMeta, arrays: dict[str, np.ndarray]) -> None:
     """Refuse a map whose numbers disagree with each other (an edited or damaged file).
 
-    Checked: scores in [0, 1] with `score` the mean of `manip` and `visib`; every
+    Checked: scores in [0, 1] with `score` the mean of `manip` and `visib` (an ICM's
+    `score` is its `manip`, its `visib` 0); every
     `T_tcp_base` a finite rigid pose lying in its own cell; the grid's layer 0 at the
     reference height (z_origin = −reference_height) and the stored build settings
     agreeing with the header; the sample counts (cells ≤ kept ≤ read, when counted);
@@ -89,11 +90,15 @@ def _check_consistent(path: Path, grid: Grid, meta: MapMeta, arrays: dict[str, n
                 f"{path}: {name} of cell {int(outside[0])} is {float(a[outside[0]])!r}, "
                 f"outside [0, 1] ({outside.size} cells)"
             )
-    off = np.abs(scores["score"] - 0.5 * (scores["manip"] + scores["visib"]))
+    # an ICM has no visibility term: its score is the manipulability (visib 0)
+    icm = meta.kind == "icm"
+    expected = scores["manip"] if icm else 0.5 * (scores["manip"] + scores["visib"])
+    off = np.abs(scores["score"] - expected)
+    if icm and scores["visib"].any():
+        raise MapFormatError(f"{path}: an ICM has no visibility, but visib is not 0")
     if off.size and off.max() > _SCORE_TOL:
-        raise MapFormatError(
-            f"{path}: score of cell {int(off.argmax())} is not the mean of manip and visib"
-        )
+        what = "manip" if icm else "the mean of manip and visib"
+        raise MapFormatError(f"{path}: score of cell {int(off.argmax())} is not {what}")
     T = np.asarray(arrays["T_tcp_base"], float)
     if T.shape != (m, 4, 4):
         raise MapFormatError(f"{path}: T_tcp_base must be ({m}, 4, 4), got {T.shape}")
