@@ -28,8 +28,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from scipy import stats
 
+from itcm import outputs
 from itcm.atomic import atomic_path
-from itcm.errors import InvalidRecording, ItcmError
+from itcm.errors import InvalidRecording
 from itcm.metrics import TrialMetrics
 from itcm.stats import CONDITIONS, MetricAnalysis, analyse
 
@@ -121,7 +122,6 @@ REPORT_METRICS: dict[str, tuple[str, str]] = {
     "gripper_actions": ("gripper actions", "count"),
 }
 _BOOL = {"True": True, "False": False, "true": True, "false": False, "1": True, "0": False}
-_PNG = b"\x89PNG\r\n\x1a\n"
 _TABLE_TITLE = "# Results per condition (participant means)"
 
 
@@ -275,36 +275,26 @@ def table_markdown(analyses: Sequence[MetricAnalysis]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _writable(path: Path, overwrite: bool, same_kind: bool) -> None:
-    if not path.exists():
-        return
-    if not overwrite:
-        raise ItcmError(f"{path} exists; pass --overwrite to replace it")
-    if not same_kind:
-        raise ItcmError(f"{path} exists and is not an earlier report output; not replacing it")
-
-
-def _is_table_csv(path: Path) -> bool:
+def _table_csv(path: Path) -> str | None:
     try:
         with path.open(newline="") as f:
-            return next(csv.reader(f), [])[:2] == ["metric", "unit"]
+            header = next(csv.reader(f), [])[:2]
     except (OSError, UnicodeDecodeError):
-        return False
+        return "it is not a readable CSV file"
+    return None if header == ["metric", "unit"] else "its header is not a report table's"
 
 
-def _is_table_md(path: Path) -> bool:
+def _table_md(path: Path) -> str | None:
     try:
         with path.open() as f:
-            return f.readline().rstrip("\n") == _TABLE_TITLE
+            title = f.readline().rstrip("\n")
     except (OSError, UnicodeDecodeError):
-        return False
+        return "it is not a readable text file"
+    return None if title == _TABLE_TITLE else "its title is not a report table's"
 
 
-def _is_png(path: Path) -> bool:
-    try:
-        return path.is_file() and path.read_bytes()[:8] == _PNG
-    except OSError:
-        return False
+TABLE_CSV = outputs.OutputKind("report table (CSV)", (".csv",), _table_csv)
+TABLE_MD = outputs.OutputKind("report table (Markdown)", (".md",), _table_md)
 
 
 def plot_participants(trials: pd.DataFrame, metric: str, path: str | Path) -> None:
@@ -370,18 +360,16 @@ def write_report(
     out = Path(out_dir)
     md, table_csv = out / "table.md", out / "table.csv"
     figures = [out / f"fig_{m}.png" for m in metrics]
-    _writable(md, overwrite, _is_table_md(md))
-    _writable(table_csv, overwrite, _is_table_csv(table_csv))
-    for fig in figures:
-        _writable(fig, overwrite, _is_png(fig))
-    analyses = [analyse(trials, m) for m in metrics]
-    rows = table_rows(analyses)
-    with atomic_path(table_csv) as tmp, tmp.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]), lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
-    with atomic_path(md) as tmp:
-        tmp.write_text(table_markdown(analyses))
-    for m, fig in zip(metrics, figures, strict=True):
-        plot_participants(trials, m, fig)
+    claims = [(md, TABLE_MD), (table_csv, TABLE_CSV), *((f, outputs.PNG) for f in figures)]
+    with outputs.claimed(claims, overwrite=overwrite):
+        analyses = [analyse(trials, m) for m in metrics]
+        rows = table_rows(analyses)
+        with atomic_path(table_csv) as tmp, tmp.open("w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]), lineterminator="\n")
+            w.writeheader()
+            w.writerows(rows)
+        with atomic_path(md) as tmp:
+            tmp.write_text(table_markdown(analyses))
+        for m, fig in zip(metrics, figures, strict=True):
+            plot_participants(trials, m, fig)
     return [md, table_csv, *figures]

@@ -150,7 +150,7 @@ def test_outputs_are_replaced_only_with_overwrite_and_only_if_ours(tmp_path):
         write_report(trials, tmp_path / "out", metrics=("tct",))
     write_report(trials, tmp_path / "out", metrics=("tct",), overwrite=True)
     (tmp_path / "out" / "table.md").write_text("my notes\n")
-    with pytest.raises(ItcmError, match="not an earlier report output"):
+    with pytest.raises(ItcmError, match="not an earlier report table"):
         write_report(trials, tmp_path / "out", metrics=("tct",), overwrite=True)
     assert (tmp_path / "out" / "table.md").read_text() == "my notes\n"
 
