@@ -147,32 +147,44 @@ class BagWriter:
         self.storage = storage
         if os.path.lexists(self.path):
             check_replace(self.path)  # refused now, not after the whole recording
-        self.partial = create_partial(self.path)
-        try:
-            self._writer: Writer | None = Writer(
-                self.partial / self.path.name,
-                version=Writer.VERSION_LATEST,
-                storage_plugin=STORAGES[storage],
-            )
-            self._writer.open()
-            # rosbags commits only on close; its sqlite3 connection is committed here
-            # every chunk. No fsync per chunk (a killed process loses nothing the
-            # kernel holds); the final commit in close() is synced.
-            self._db = self._writer.storage.conn if storage == "sqlite3" else None
-            if self._db is not None:
-                self._db.execute("PRAGMA synchronous=OFF")
-            self._joint_states = self._writer.add_connection(
-                JOINT_STATES_TOPIC, JOINT_STATE_TYPE, typestore=_TYPESTORE
-            )
-        except BaseException:
-            shutil.rmtree(self.partial, ignore_errors=True)
-            raise
         self._chunk_ns = round(chunk_s * _NS_PER_S)
         self._chunk_end: int | None = None
         self._master: tuple[Connection, Connection] | None = None
         self._poses: dict[str, Connection] = {}
         self._no_values = np.zeros(0)
         self._no_axes = np.zeros(0, dtype=np.float32)
+        self._writer: Writer | None = None
+        try:
+            # a signal while the bag is being created waits until it is open, and then
+            # closes it like any interrupted recording (an empty bag, not a lost folder)
+            with uninterrupted():
+                self._open()
+        except KeyboardInterrupt:
+            self.close()
+            raise
+
+    def _open(self) -> None:
+        self.partial = create_partial(self.path)
+        try:
+            self._writer = Writer(
+                self.partial / self.path.name,
+                version=Writer.VERSION_LATEST,
+                storage_plugin=STORAGES[self.storage],
+            )
+            self._writer.open()
+            # rosbags commits only on close; its sqlite3 connection is committed here
+            # every chunk. No fsync per chunk (a killed process loses nothing the
+            # kernel holds); the final commit in close() is synced.
+            self._db = self._writer.storage.conn if self.storage == "sqlite3" else None
+            if self._db is not None:
+                self._db.execute("PRAGMA synchronous=OFF")
+            self._joint_states = self._writer.add_connection(
+                JOINT_STATES_TOPIC, JOINT_STATE_TYPE, typestore=_TYPESTORE
+            )
+        except BaseException:
+            self._writer = None
+            shutil.rmtree(self.partial, ignore_errors=True)
+            raise
 
     def _commit_before(self, stamp: int) -> None:
         """Commit what was written when `stamp` [ns] starts a new chunk."""
