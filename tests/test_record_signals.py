@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from itcm.cli import main
+from itcm.errors import InvalidRecording
+from itcm.partial import readable_bags
 from itcm.recording import load_recording
 from tests.paths import ROOT
 
@@ -92,12 +94,20 @@ def _alive(pid: int) -> bool:
     return state not in ("Z", "X")
 
 
-def _wait_for_shards(partial: Path, timeout: float = 60.0) -> None:
-    """Until both shards have their bag open in `partial`."""
+def _wait_for_shards(partial: Path, scratch: Path, timeout: float = 90.0) -> None:
+    """Until both shards have committed samples in `partial` (a shard stopped before its
+    bag is open keeps nothing, rightly)."""
     end = time.monotonic() + timeout
-    while not all((partial / f"shard_00{i}.partial").is_dir() for i in (0, 1)):
-        assert time.monotonic() < end, f"the shards did not start in {timeout} s"
-        time.sleep(0.02)
+    for i in (0, 1):
+        while True:
+            assert time.monotonic() < end, f"shard {i} committed nothing in {timeout} s"
+            try:
+                bags = readable_bags(partial / f"shard_00{i}.partial", scratch / f"{time.time()}")
+                if len(load_recording([copy for copy, _ in bags])):
+                    break
+            except (InvalidRecording, FileNotFoundError):
+                pass
+            time.sleep(0.1)
 
 
 def test_sigterm_closes_the_bag_complete_up_to_the_signal(tmp_path, capsys):
@@ -148,7 +158,7 @@ def test_sigkill_leaves_all_but_the_last_seconds_readable(tmp_path, capsys):
 def test_workers_die_with_their_parent(tmp_path, capsys):
     out = tmp_path / "sharded"
     rec = Recording("--minutes", "1", "--shards", "2", "--workers", "2", "--out", str(out))
-    _wait_for_shards(tmp_path / "sharded.partial")
+    _wait_for_shards(tmp_path / "sharded.partial", tmp_path / "scratch")
     rec.wait_for(2)
     workers = _children(rec.proc.pid)
     assert len(workers) == 2
@@ -172,7 +182,7 @@ def test_parent_sigint_stops_the_workers_within_a_second(tmp_path):
     signum = signal.SIGINT
     out = tmp_path / "sharded"
     rec = Recording("--minutes", "1", "--shards", "2", "--workers", "2", "--out", str(out))
-    _wait_for_shards(tmp_path / "sharded.partial")
+    _wait_for_shards(tmp_path / "sharded.partial", tmp_path / "scratch")
     rec.wait_for(2)
     workers = _children(rec.proc.pid)
     assert len(workers) == 2
