@@ -147,7 +147,8 @@ def test_sigkill_leaves_all_but_the_last_seconds_readable(tmp_path, capsys):
     built = capsys.readouterr()
     assert "warning" in built.err and "partial recording" in built.err
     n = int(re.search(r"samples read (\d+)", built.out).group(1))
-    print(f"killed after {reached} s simulated; {n / 50:.2f} s of samples readable")
+    with capsys.disabled():
+        print(f"killed after {reached} s simulated; {n / 50:.2f} s of samples readable")
     assert 50 * (reached - 5) <= n <= 50 * reached
     assert {p: p.read_bytes() for p in partial.rglob("*") if p.is_file()} == before
     assert main(["record", "--minutes", "0.05", "--out", str(out)]) == 2  # names the leftover
@@ -168,7 +169,8 @@ def test_workers_die_with_their_parent(tmp_path, capsys):
         time.sleep(0.01)
     died = time.monotonic() - killed
     rec.finish()
-    print(f"shard workers gone {died:.2f} s after their parent was killed")
+    with capsys.disabled():
+        print(f"shard workers gone {died:.2f} s after their parent was killed")
     assert died < 2.0
     shards = sorted((tmp_path / "sharded.partial").iterdir())
     assert [s.name for s in shards] == ["shard_000", "shard_001"]  # each closed its bag
