@@ -1,0 +1,353 @@
+"""The simulated human operator: perception, mental rotation, submovements, touch, strategy.
+
+Per update (`update_hz`, the rate at which it looks at the screen) it perceives
+the gripper, the cup and the place marker in the head-camera frame, updates what
+it believes, follows the strategy's phases and, when its last movement has ended,
+the visuomotor delay has passed and the gripper is seen at rest, plans the next
+submovement toward the phase's target through its mental rotation. It never reads
+`Percept.truth`.
+
+Frames: beliefs and targets in `base_footprint`; the pen in the master frame,
+whose axes are those of `base_footprint` (the static mapping of `sim.master`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim.master import MasterSettings, PenSamples
+from sim.operator import strategy as strat
+from sim.operator.frames import FrameSettings, mental_rotation, view_yaw
+from sim.operator.movement import MovementSettings, Submovement, submovement
+from sim.operator.participant import Participant
+from sim.operator.perception import Perception, PerceptionSettings, SeenObject
+from sim.operator.strategy import StrategySettings
+from sim.operator.touch import TouchSettings, felt, pushed_down
+from sim.operator.workspace import WorkspaceSettings, limit_move
+from sim.teleop import CameraFrame, Percept
+
+CUP_GRASP_BELOW_CENTRE = 0.005
+"""The TCP closes 0.005 m below the cup's seen centre (0.045 m up; grasp site at 0.04 m)."""
+
+
+@dataclass(frozen=True)
+class OperatorSettings:
+    """The simulated operator (a scenario's `[operator]` table).
+
+    Attributes:
+        update_hz: how often it looks and decides [Hz] (≈ 10 Hz: a visuomotor
+            loop of ~100 ms; the head camera is rendered at this rate).
+        perception, frames, movement, workspace, touch, strategy: the models.
+    """
+
+    update_hz: float = 10.0
+    perception: PerceptionSettings = field(default_factory=PerceptionSettings)
+    frames: FrameSettings = field(default_factory=FrameSettings)
+    movement: MovementSettings = field(default_factory=MovementSettings)
+    workspace: WorkspaceSettings = field(default_factory=WorkspaceSettings)
+    touch: TouchSettings = field(default_factory=TouchSettings)
+    strategy: StrategySettings = field(default_factory=StrategySettings)
+
+
+@dataclass(frozen=True)
+class SceneKnowledge:
+    """What the operator knows things look like: geom ids per object in the segmentation."""
+
+    gripper: tuple[int, ...]
+    cup: tuple[int, ...]
+    place_marker: tuple[int, ...]
+    table: tuple[int, ...]
+    cup_size: tuple[float, float] = (0.04, 0.09)
+    marker_size: tuple[float, float] = (0.06, 0.001)
+
+
+@dataclass
+class Outcome:
+    """How the trial went, as the operator saw it (the experimenter judges success).
+
+    Attributes:
+        phase_times: simulated time [s] at which each phase began (the last entry
+            of a phase repeated by corrections).
+        events: (time [s], phase) in order, every entry.
+        gave_up: the reason when the operator stopped before finishing, else None.
+        corrections: re-grasps done; pushes: pushes felt on the cup; edge_hits:
+            planned pen moves cut at the workspace edge; submovements: count.
+        thinking: total mental-rotation time [s].
+    """
+
+    phase_times: dict[str, float] = field(default_factory=dict)
+    events: list[tuple[float, str]] = field(default_factory=list)
+    gave_up: str | None = None
+    corrections: int = 0
+    pushes: int = 0
+    edge_hits: int = 0
+    submovements: int = 0
+    thinking: float = 0.0
+
+
+class HumanOperator:
+    """A simulated participant doing the pick-and-place (implements `sim.teleop.Operator`).
+
+    Args:
+        settings: the operator's models.
+        participant: its drawn parameters; repetition: n ≥ 1 (for learning).
+        master: the master's settings (workspace, scale, origin: what it was told).
+        scene: what objects look like in the segmentation.
+        seed: seeds its generator (perception noise, motor noise).
+    """
+
+    def __init__(
+        self,
+        settings: OperatorSettings,
+        participant: Participant,
+        repetition: int,
+        master: MasterSettings,
+        scene: SceneKnowledge,
+        seed: int,
+    ) -> None:
+        self.settings = settings
+        self.update_hz = settings.update_hz
+        self.participant = participant
+        self.movement: MovementSettings = participant.movement(settings.movement, repetition)
+        self.frames: FrameSettings = participant.frames(settings.frames, repetition)
+        self.master = master
+        self.scene = scene
+        self.rng = np.random.default_rng(seed)
+        objects = {
+            "gripper": SeenObject(scene.gripper),
+            "cup": SeenObject(scene.cup, cylinder=scene.cup_size),
+            "place": SeenObject(scene.place_marker, cylinder=scene.marker_size),
+        }
+        self.perception = Perception(settings.perception, objects, scene.table, self.rng)
+        self.outcome = Outcome()
+        self.phase = "couple"
+        self.phase_start = 0.0
+        self.pen = np.zeros(3)
+        self.yaw = 0.0
+        self.coupled = False
+        self.gripper = False
+        self.sub: Submovement | None = None
+        self.ready = 0.0
+        self.gripper_belief: np.ndarray | None = None
+        self.gripper_seen = False
+        self.cup: np.ndarray | None = None
+        self.place_samples: list[np.ndarray] = []
+        self.place: np.ndarray | None = None
+        self.a = np.array([1.0, 0.0, 0.0])
+        self.grasp = np.zeros(3)
+        self.yaw_target = 0.0
+        self.psi = 0.0
+        self.moved = np.inf
+        self.approach_known = False
+        self._finished = False
+        self._enter("couple", 0.0)
+
+    # -- Operator protocol -------------------------------------------------
+    @property
+    def finished(self) -> bool:
+        return self._finished
+
+    def act(self, percept: Percept, t: np.ndarray) -> PenSamples:
+        """Look, decide and return the pen samples for the window `t` (N,) [s]."""
+        if not self._finished:
+            self._perceive(percept)
+            self._decide(percept)
+        if self.sub is not None:
+            position, yaw = self.sub.position(t), self.sub.yaw(t)
+            self.pen, self.yaw = position[-1].copy(), float(yaw[-1])
+        else:
+            position, yaw = np.tile(self.pen, (len(t), 1)), np.full(len(t), self.yaw)
+        rpy = np.column_stack([np.zeros((len(t), 2)), yaw])
+        n = len(t)
+        return PenSamples(
+            t=np.asarray(t, float),
+            position=position,
+            rpy=rpy,
+            coupled=np.full(n, self.coupled),
+            gripper=np.full(n, self.gripper),
+        )
+
+    # -- perceiving ----------------------------------------------------------
+    def expected_gripper(self) -> np.ndarray:
+        """Where the operator expects the TCP [m] in `base_footprint`: its pen through
+        the master's static mapping (what it was told)."""
+        return np.asarray(self.master.slave_origin) + self.master.scale * self.pen
+
+    def _perceive(self, percept: Percept) -> None:
+        frame = percept.camera
+        if frame is None:
+            return
+        self.psi = view_yaw(frame.T_base_cam)
+        if self.place is None:
+            self._look_for_place(frame)
+        table_z = None if self.place is None else float(self.place[2])
+        g = (
+            self.perception.estimate(frame, "gripper", self.expected_gripper(), table_z)
+            if self.coupled
+            else None
+        )
+        previous = self.gripper_belief
+        self.gripper_belief = g.position if g is not None else (
+            self.expected_gripper() if self.coupled else None
+        )
+        self.gripper_seen = g is not None
+        self.moved = (
+            np.inf
+            if previous is None or self.gripper_belief is None
+            else float(np.linalg.norm(self.gripper_belief - previous))
+        )
+        if self.gripper and self.phase in ("lift", "transfer", "lower"):
+            if self.gripper_belief is not None:
+                self.cup = self.gripper_belief.copy()
+            return
+        c = self.perception.estimate(frame, "cup")
+        if c is not None:
+            seen = c.position - np.array([0.0, 0.0, CUP_GRASP_BELOW_CENTRE])
+            self.cup = seen if self.cup is None else 0.5 * self.cup + 0.5 * seen
+
+    def _look_for_place(self, frame: CameraFrame) -> None:
+        p = self.perception.estimate(frame, "place")
+        if p is not None:
+            self.place_samples.append(p.position)
+        if len(self.place_samples) >= 5:
+            self.place = np.mean(self.place_samples, axis=0)
+
+    # -- deciding ------------------------------------------------------------
+    def _enter(self, phase: str, now: float) -> None:
+        self.phase = phase
+        self.phase_start = now
+        self.outcome.phase_times[phase] = now
+        self.outcome.events.append((now, phase))
+
+    def _give_up(self, reason: str) -> None:
+        self.outcome.gave_up = reason
+        self.coupled = False
+        self._finished = True
+
+    def _decide(self, percept: Percept) -> None:
+        now = percept.t
+        s = self.settings.strategy
+        if now - self.phase_start > s.phase_timeout:
+            self._give_up(f"stuck in {self.phase} for {s.phase_timeout:.0f} s")
+            return
+        phase = self.phase
+        if phase == "couple":
+            if now >= s.reaction:
+                self.coupled = True
+                self._enter("watch", now)
+        elif phase == "watch":
+            if self.cup is None or self.place is None:
+                return
+            if self.gripper_seen or now - self.phase_start >= s.watch:
+                self._start_grasp(now)
+        elif phase == "close":
+            if now - self.phase_start >= s.close_wait:
+                self.grasp = self.gripper_belief.copy()
+                self._enter("lift", now)
+        elif phase == "release":
+            if now - self.phase_start >= s.release_wait:
+                self.grasp = self.gripper_belief.copy()
+                self._enter("check", now)
+        elif phase == "check":
+            self._check(now)
+        elif phase == "uncouple":
+            self.coupled = False
+            self._finished = True
+        else:
+            self._move(percept, now)
+
+    def _start_grasp(self, now: float) -> None:
+        if not self.approach_known:
+            self.a = strat.approach_direction(self.cup, self.place)
+            self.approach_known = True
+        d, think = mental_rotation(self.frames, self.psi, self.a, self.rng)
+        self.yaw_target = math.atan2(d[1], d[0])
+        self.ready = max(self.ready, now + think)
+        self.outcome.thinking += think
+        self._enter("above", now)
+
+    def _check(self, now: float) -> None:
+        if self.cup is None or self.place is None:
+            return
+        off = np.linalg.norm((self.cup - self.place)[:2])
+        if off <= self.settings.strategy.place_radius:
+            self._enter("retreat", now)
+        elif self.outcome.corrections < self.settings.strategy.corrections:
+            self.outcome.corrections += 1
+            self._enter("clear", now)
+        else:
+            self._enter("retreat", now)
+
+    def _place_point(self) -> np.ndarray:
+        return np.array([self.place[0], self.place[1], self.grasp[2]])
+
+    def _move(self, percept: Percept, now: float) -> None:
+        s, m = self.settings.strategy, self.movement
+        if now < self.ready or self.gripper_belief is None:
+            return
+        if self.sub is not None and self.moved > s.settle and now < self.ready + 1.0:
+            return
+        phase = self.phase
+        force = percept.master.force_m
+        if phase == "lower" and pushed_down(self.settings.touch, force):
+            self._advance(now)
+            return
+        if phase in ("pre-grasp", "enclose") and not self.gripper and felt(self.settings.touch, force):
+            self.outcome.pushes += 1
+            self._plan(now, -self.settings.touch.back_off * self.a, m.tolerance)
+            return
+        goal = strat.target(s, phase, self.cup, self._place_point(), self.a, self.grasp)
+        fine = phase in ("pre-grasp", "enclose", "lower")
+        tol = m.tolerance if fine else s.coarse
+        err = goal - self.gripper_belief
+        if np.linalg.norm(err) <= tol and abs(self.yaw_target - self.yaw) <= m.yaw_tolerance:
+            self._advance(now)
+            return
+        self._plan(now, err, tol)
+
+    def _plan(self, now: float, err: np.ndarray, tol: float) -> None:
+        d, think = mental_rotation(self.frames, self.psi, err, self.rng)
+        self.outcome.thinking += think
+        delta, cut = limit_move(
+            self.settings.workspace,
+            np.asarray(self.master.workspace) / 2,
+            self.pen,
+            d / self.master.scale,
+        )
+        self.outcome.edge_hits += int(cut)
+        self.sub = submovement(
+            self.movement,
+            now + think,
+            self.pen,
+            delta,
+            self.yaw,
+            self.yaw_target - self.yaw,
+            self.master.scale,
+            tol,
+            self.rng,
+        )
+        self.outcome.submovements += 1
+        self.ready = self.sub.t_end + self.movement.delay
+
+    def _advance(self, now: float) -> None:
+        nxt = {
+            "above": "pre-grasp",
+            "pre-grasp": "enclose",
+            "enclose": "close",
+            "lift": "transfer",
+            "transfer": "lower",
+            "lower": "release",
+            "clear": "above",
+            "retreat": "uncouple",
+        }[self.phase]
+        if nxt == "close":
+            self.gripper = True
+        if nxt == "release":
+            self.gripper = False
+        if nxt == "above":
+            self._start_grasp(now)
+            return
+        self._enter(nxt, now)

@@ -1,0 +1,201 @@
+"""Perception: where the gripper, the cup and the markers are, judged from the head camera.
+
+Model: an object is seen where its pixels are (MuJoCo's segmentation by geom id);
+what is hidden is not known. The direction of the viewing ray to an object is the
+centroid of its visible pixels, read with an angular spread `across_sd` (visual
+acuity on a screen); its distance along the ray comes from its apparent size for
+an object of known shape (the cup: an upright cylinder, depth = f·sqrt(area /
+pixels)), and for the gripper, whose outline changes with its pose, from where the
+operator expects it along that ray (its pen through the master's known static
+mapping); either is read with a relative spread `along_sd` (monocular depth is
+judged far worse than position across the ray, OPERATOR-MODELS.md). When the gripper's shadow on the
+table is visible (not hidden by the arm) the operator judges the gripper's height
+and depth from it, and its along-ray spread shrinks by `shadow_gain`.
+
+Frames: estimates are in `base_footprint` (the operator knows the robot's own
+camera pose from its head, `CameraFrame.T_base_cam`); the optical frame is z
+forward, y down, x right.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from itcm.errors import InvalidSetting
+from sim.teleop import CameraFrame
+
+
+@dataclass(frozen=True)
+class PerceptionSettings:
+    """The perception model's parameters (a scenario's `[operator.perception]`).
+
+    Attributes:
+        across_sd: angular spread across the viewing ray [rad] (1°: pointing at a
+            spot of a screen image; our guess).
+        along_sd: relative spread of the distance along the ray (8 % of the
+            distance without a depth cue; our guess after OPERATOR-MODELS.md's
+            "depth is judged far worse").
+        shadow_gain: factor on `along_sd` when the gripper's shadow is seen (0.5: our
+            guess; the thesis' operators judged depth from the shadow).
+        min_pixels: fewer visible pixels than this and an object counts as unseen.
+        shadow_window: half-width [px] of the patch looked at for the shadow.
+    """
+
+    across_sd: float = 0.0175
+    along_sd: float = 0.08
+    shadow_gain: float = 0.5
+    min_pixels: int = 12
+    shadow_window: int = 2
+
+    def __post_init__(self) -> None:
+        if self.across_sd < 0 or self.along_sd < 0 or not 0 < self.shadow_gain <= 1:
+            raise InvalidSetting(f"perception spreads must be ≥ 0, shadow_gain in (0, 1]: {self}")
+
+
+@dataclass(frozen=True)
+class SeenObject:
+    """What the operator makes of one object in an image.
+
+    Attributes:
+        geoms: geom ids that make up the object in the segmentation.
+        cylinder: (radius, height) [m] of an upright cylinder (the cup), whose seen
+            area tells its distance; None: the distance comes from an expectation.
+    """
+
+    geoms: tuple[int, ...]
+    cylinder: tuple[float, float] | None = None
+
+
+def cylinder_area(radius: float, height: float, ray_base: np.ndarray) -> float:
+    """Metric area [m²] an upright cylinder shows toward a unit viewing ray (3,) in
+    `base_footprint`: its side's silhouette plus its foreshortened top."""
+    down = abs(float(ray_base[2]))
+    return 2 * radius * height * np.sqrt(max(0.0, 1 - down**2)) + np.pi * radius**2 * down
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """An estimated position with its model spread.
+
+    Attributes:
+        position: (3,) in `base_footprint` [m].
+        ray: (3,) unit viewing ray from the camera in `base_footprint`.
+        along_sd: model spread along the ray [m]; across_sd: across it [m].
+        shadow: the gripper's shadow was seen (only for the gripper).
+    """
+
+    position: np.ndarray
+    ray: np.ndarray
+    along_sd: float
+    across_sd: float
+    shadow: bool = False
+
+
+def focal_px(frame: CameraFrame) -> float:
+    """Focal length [px] from the vertical field of view and the image height."""
+    return frame.segmentation.shape[0] / 2 / np.tan(frame.fovy / 2)
+
+
+def pixel_rays(frame: CameraFrame, uv: np.ndarray) -> np.ndarray:
+    """Unit rays (N, 3) in the optical frame through pixel centres `uv` (N, 2) (column, row)."""
+    h, w = frame.segmentation.shape[:2]
+    f = focal_px(frame)
+    d = np.column_stack([(uv[:, 0] + 0.5 - w / 2) / f, (uv[:, 1] + 0.5 - h / 2) / f, np.ones(len(uv))])
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def project(frame: CameraFrame, p_base: np.ndarray) -> np.ndarray | None:
+    """Pixel (column, row) of a point (3,) in `base_footprint`, or None behind the camera."""
+    p = np.linalg.solve(frame.T_base_cam, np.append(p_base, 1.0))[:3]
+    if p[2] <= 1e-6:
+        return None
+    h, w = frame.segmentation.shape[:2]
+    f = focal_px(frame)
+    return np.array([f * p[0] / p[2] + w / 2 - 0.5, f * p[1] / p[2] + h / 2 - 0.5])
+
+
+class Perception:
+    """Estimates object positions from head-camera frames, with the model's noise.
+
+    Args:
+        settings: the model's spreads.
+        objects: name → `SeenObject` (which geoms, what size).
+        table_geoms: geom ids of the table top (where a shadow can be seen).
+        rng: the operator's random generator.
+    """
+
+    def __init__(
+        self,
+        settings: PerceptionSettings,
+        objects: dict[str, SeenObject],
+        table_geoms: tuple[int, ...],
+        rng: np.random.Generator,
+    ) -> None:
+        self.settings = settings
+        self.objects = objects
+        self.table_geoms = np.asarray(table_geoms)
+        self.rng = rng
+
+    def measure(
+        self, frame: CameraFrame, name: str, expected: np.ndarray | None = None
+    ) -> tuple[np.ndarray, float] | None:
+        """Noise-free reading of object `name`: unit ray (3,) in `base_footprint` and the
+        distance along it [m] (from its apparent size, or from the `expected` position
+        (3,) in `base_footprint` projected onto the ray); None when too little is
+        visible or an object of unknown size has no expectation."""
+        obj = self.objects[name]
+        mask = np.isin(frame.segmentation[..., 0], obj.geoms) & (frame.segmentation[..., 1] == 5)
+        rows, cols = np.nonzero(mask)
+        if len(rows) < self.settings.min_pixels:
+            return None
+        ray_cam = pixel_rays(frame, np.array([[cols.mean(), rows.mean()]]))[0]
+        ray = frame.T_base_cam[:3, :3] @ ray_cam
+        if obj.cylinder is not None:
+            depth = focal_px(frame) * np.sqrt(cylinder_area(*obj.cylinder, ray) / len(rows))
+            return ray, float(depth / ray_cam[2])
+        if expected is None:
+            return None
+        return ray, float(max(0.05, (expected - frame.T_base_cam[:3, 3]) @ ray))
+
+    def shadow_seen(self, frame: CameraFrame, p_base: np.ndarray, table_z: float) -> bool:
+        """Is the table seen where the shadow of a point `p_base` falls (lamp overhead)?"""
+        uv = project(frame, np.array([p_base[0], p_base[1], table_z]))
+        if uv is None:
+            return False
+        h, w = frame.segmentation.shape[:2]
+        c, r, k = int(round(uv[0])), int(round(uv[1])), self.settings.shadow_window
+        if not (k <= c < w - k and k <= r < h - k):
+            return False
+        patch = frame.segmentation[r - k : r + k + 1, c - k : c + k + 1, 0]
+        return bool(np.isin(patch, self.table_geoms).mean() > 0.5)
+
+    def estimate(
+        self,
+        frame: CameraFrame,
+        name: str,
+        expected: np.ndarray | None = None,
+        table_z: float | None = None,
+    ) -> Estimate | None:
+        """A noisy estimate of object `name` in `base_footprint`, or None if unseen.
+
+        `expected` (3,) [m] is where the operator expects it (see `measure`);
+        `table_z` [m] (the table top's height in `base_footprint`, as the operator
+        judges it) enables the shadow cue for this object.
+        """
+        reading = self.measure(frame, name, expected)
+        if reading is None:
+            return None
+        ray, dist = reading
+        s = self.settings
+        p = frame.T_base_cam[:3, 3] + dist * ray
+        shadow = table_z is not None and self.shadow_seen(frame, p, table_z)
+        along = s.along_sd * dist * (s.shadow_gain if shadow else 1.0)
+        across = s.across_sd * dist
+        e1 = np.cross(ray, [0.0, 0.0, 1.0])
+        e1 = e1 / np.linalg.norm(e1) if np.linalg.norm(e1) > 1e-9 else frame.T_base_cam[:3, 0]
+        e2 = np.cross(ray, e1)
+        z = self.rng.standard_normal(3)
+        noisy = p + along * z[0] * ray + across * (z[1] * e1 + z[2] * e2)
+        return Estimate(noisy, ray, float(along), float(across), bool(shadow))

@@ -1,0 +1,134 @@
+"""Strategy: the pick-and-place as the thesis' participants were briefed to do it.
+
+Couple; approach the cup from above its pre-grasp (the table is in the way from
+below); down to the pre-grasp; enclose it; close the gripper; lift; transfer low
+over the table; lower until the table is felt (or the place height is reached);
+release; if the cup is seen outside the place circle, back off and re-grasp it
+(up to `corrections` times); retreat; uncouple. A phase that takes longer than
+`phase_timeout` ends the trial as failed (stuck).
+
+Targets are TCP positions in `base_footprint` built from what the operator
+believes (the cup, the place marker), with `a` the approach direction: level,
+perpendicular to the table edge (the line from the cup to the place marker),
+pointing away from the robot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from itcm.errors import InvalidSetting
+
+PHASES = (
+    "couple",
+    "watch",
+    "above",
+    "pre-grasp",
+    "enclose",
+    "close",
+    "lift",
+    "transfer",
+    "lower",
+    "release",
+    "check",
+    "clear",
+    "retreat",
+    "uncouple",
+)
+"""The phases in order ("clear" only after a failed check, then "above" again)."""
+
+
+@dataclass(frozen=True)
+class StrategySettings:
+    """Strategy numbers (a scenario's `[operator.strategy]`); distances at the slave [m].
+
+    Attributes:
+        reaction: simple reaction time before coupling [s] (200–250 ms,
+            OPERATOR-MODELS.md).
+        watch: longest wait for the gripper to come into view after coupling [s].
+        clearance: height of the approach above the pre-grasp (0.12: our guess).
+        pre_grasp: distance of the pre-grasp back along the approach (0.10: one
+            cup and a half; our guess).
+        lift: lift height after closing (0.10, as `sim.reach`'s pick check).
+        transfer_height: height above the place position while transferring
+            ("low over the table"; 0.06: our guess).
+        retreat: distance back along the approach and up to retreat to (0.25, 0.20:
+            beyond 0.30 m from the place position, where tct ends).
+        coarse: tolerance of the free moves (above, lift, transfer, retreat) (0.03).
+        place_radius: the cup's centre must be this close to the marker's [m] (the
+            place circle: the 0.06-m marker less 0.02 m margin; our guess).
+        corrections: re-grasps allowed after a check.
+        close_wait, release_wait: time given to the gripper [s].
+        phase_timeout: a phase longer than this is stuck [s] (our guess).
+        settle: a seen gripper moving less than this per update is at rest [m].
+    """
+
+    reaction: float = 0.25
+    watch: float = 2.0
+    clearance: float = 0.12
+    pre_grasp: float = 0.10
+    lift: float = 0.10
+    transfer_height: float = 0.06
+    retreat: tuple[float, float] = (0.25, 0.20)
+    coarse: float = 0.03
+    place_radius: float = 0.04
+    corrections: int = 2
+    close_wait: float = 0.8
+    release_wait: float = 0.6
+    phase_timeout: float = 25.0
+    settle: float = 0.004
+
+    def __post_init__(self) -> None:
+        if min(self.clearance, self.pre_grasp, self.coarse, self.place_radius) <= 0:
+            raise InvalidSetting(f"strategy distances must be > 0: {self}")
+        if self.phase_timeout <= 0 or self.corrections < 0:
+            raise InvalidSetting(f"phase_timeout must be > 0, corrections ≥ 0: {self}")
+
+
+def approach_direction(cup: np.ndarray, place: np.ndarray) -> np.ndarray:
+    """Unit level approach direction (3,): perpendicular to the edge cup → place (both
+    (3,) in `base_footprint`), pointing away from the robot (positive along base x)."""
+    e = np.array([place[0] - cup[0], place[1] - cup[1], 0.0])
+    n = np.linalg.norm(e)
+    if n < 1e-6:
+        return np.array([1.0, 0.0, 0.0])
+    a = np.array([-e[1], e[0], 0.0]) / n
+    return a if a[0] >= 0 else -a
+
+
+def target(
+    settings: StrategySettings,
+    phase: str,
+    cup: np.ndarray,
+    place: np.ndarray,
+    a: np.ndarray,
+    grasp: np.ndarray,
+) -> np.ndarray:
+    """TCP target (3,) [m] in `base_footprint` of a moving phase.
+
+    Args:
+        cup: believed cup grasp point (3,); place: believed place point (3,) (the
+            marker at the grasp height); a: approach direction (3,); grasp: where
+            the gripper closed (3,).
+    """
+    s = settings
+    up = np.array([0.0, 0.0, 1.0])
+    if phase == "above":
+        return cup - s.pre_grasp * a + s.clearance * up
+    if phase == "pre-grasp":
+        return cup - s.pre_grasp * a
+    if phase == "enclose":
+        return cup
+    if phase == "lift":
+        return grasp + s.lift * up
+    if phase == "transfer":
+        return place + s.transfer_height * up
+    if phase == "lower":
+        return place + 0.005 * up
+    if phase == "clear":
+        return grasp - s.pre_grasp * a + 0.5 * s.clearance * up
+    if phase == "retreat":
+        return place - s.retreat[0] * a + s.retreat[1] * up
+    raise InvalidSetting(f"phase {phase!r} has no target")
