@@ -22,15 +22,20 @@ from sim.master import MasterSettings, PenSamples
 from sim.operator import strategy as strat
 from sim.operator.frames import FrameSettings, mental_rotation, view_yaw
 from sim.operator.movement import MovementSettings, Submovement, submovement
-from sim.operator.participant import Participant
+from sim.operator.participant import Participant, ParticipantSettings
 from sim.operator.perception import Perception, PerceptionSettings, SeenObject
 from sim.operator.strategy import StrategySettings
-from sim.operator.touch import TouchSettings, felt, pushed_down
+from sim.operator.touch import TouchSettings, back_off, felt, pushed_down
 from sim.operator.workspace import WorkspaceSettings, limit_move
 from sim.teleop import CameraFrame, Percept
 
 CUP_GRASP_BELOW_CENTRE = 0.005
 """The TCP closes 0.005 m below the cup's seen centre (0.045 m up; grasp site at 0.04 m)."""
+
+PALM_TO_TCP = 0.0725
+"""The TCP lies 0.0725 m ahead of the palm's centre along the gripper's x axis
+(assets/gripper.xml: palm at 0.0475 m, TCP at 0.12 m): the operator looks at the
+palm (the fingers open to either side) and knows where the fingertips are."""
 
 
 @dataclass(frozen=True)
@@ -40,10 +45,12 @@ class OperatorSettings:
     Attributes:
         update_hz: how often it looks and decides [Hz] (≈ 10 Hz: a visuomotor
             loop of ~100 ms; the head camera is rendered at this rate).
+        participants: how participants differ.
         perception, frames, movement, workspace, touch, strategy: the models.
     """
 
     update_hz: float = 10.0
+    participants: ParticipantSettings = field(default_factory=ParticipantSettings)
     perception: PerceptionSettings = field(default_factory=PerceptionSettings)
     frames: FrameSettings = field(default_factory=FrameSettings)
     movement: MovementSettings = field(default_factory=MovementSettings)
@@ -54,12 +61,14 @@ class OperatorSettings:
 
 @dataclass(frozen=True)
 class SceneKnowledge:
-    """What the operator knows things look like: geom ids per object in the segmentation."""
+    """What the operator knows things look like: geom ids per object in the segmentation
+    (`robot`: every geom of the robot, which can hide the others)."""
 
     gripper: tuple[int, ...]
     cup: tuple[int, ...]
     place_marker: tuple[int, ...]
     table: tuple[int, ...]
+    robot: tuple[int, ...]
     cup_size: tuple[float, float] = (0.04, 0.09)
     marker_size: tuple[float, float] = (0.06, 0.001)
 
@@ -96,7 +105,7 @@ class HumanOperator:
         participant: its drawn parameters; repetition: n ≥ 1 (for learning).
         master: the master's settings (workspace, scale, origin: what it was told).
         scene: what objects look like in the segmentation.
-        seed: seeds its generator (perception noise, motor noise).
+        seed: seeds its generator (perception noise, motor noise); an int or a tuple.
     """
 
     def __init__(
@@ -106,7 +115,7 @@ class HumanOperator:
         repetition: int,
         master: MasterSettings,
         scene: SceneKnowledge,
-        seed: int,
+        seed: int | tuple[int, ...],
     ) -> None:
         self.settings = settings
         self.update_hz = settings.update_hz
@@ -121,7 +130,9 @@ class HumanOperator:
             "cup": SeenObject(scene.cup, cylinder=scene.cup_size),
             "place": SeenObject(scene.place_marker, cylinder=scene.marker_size),
         }
-        self.perception = Perception(settings.perception, objects, scene.table, self.rng)
+        self.perception = Perception(
+            settings.perception, objects, scene.table, scene.robot, self.rng
+        )
         self.outcome = Outcome()
         self.phase = "couple"
         self.phase_start = 0.0
@@ -138,9 +149,12 @@ class HumanOperator:
         self.place: np.ndarray | None = None
         self.a = np.array([1.0, 0.0, 0.0])
         self.grasp = np.zeros(3)
+        self.enclose_pen_z = 0.0
+        self.cup_looks: list[np.ndarray] = []
         self.yaw_target = 0.0
         self.psi = 0.0
         self.moved = np.inf
+        self.judgement = self.perception.judgement(2)
         self.approach_known = False
         self._finished = False
         self._enter("couple", 0.0)
@@ -176,6 +190,10 @@ class HumanOperator:
         the master's static mapping (what it was told)."""
         return np.asarray(self.master.slave_origin) + self.master.scale * self.pen
 
+    def heading(self) -> np.ndarray:
+        """The gripper's level x axis (3,) as the pen's yaw tells it."""
+        return np.array([math.cos(self.yaw), math.sin(self.yaw), 0.0])
+
     def _perceive(self, percept: Percept) -> None:
         frame = percept.camera
         if frame is None:
@@ -184,16 +202,20 @@ class HumanOperator:
         if self.place is None:
             self._look_for_place(frame)
         table_z = None if self.place is None else float(self.place[2])
+        ahead = PALM_TO_TCP * self.heading()
         g = (
-            self.perception.estimate(frame, "gripper", self.expected_gripper(), table_z)
+            self.perception.estimate(
+                frame, "gripper", self.expected_gripper() - ahead, table_z, self.judgement[0]
+            )
             if self.coupled
             else None
         )
         previous = self.gripper_belief
-        self.gripper_belief = g.position if g is not None else (
-            self.expected_gripper() if self.coupled else None
-        )
         self.gripper_seen = g is not None
+        if g is None:
+            self.gripper_belief = self.expected_gripper() if self.coupled else None
+        else:
+            self.gripper_belief = g.position + ahead
         self.moved = (
             np.inf
             if previous is None or self.gripper_belief is None
@@ -203,10 +225,13 @@ class HumanOperator:
             if self.gripper_belief is not None:
                 self.cup = self.gripper_belief.copy()
             return
-        c = self.perception.estimate(frame, "cup")
+        c = self.perception.estimate(frame, "cup", z=self.judgement[1])
         if c is not None:
             seen = c.position - np.array([0.0, 0.0, CUP_GRASP_BELOW_CENTRE])
-            self.cup = seen if self.cup is None else 0.5 * self.cup + 0.5 * seen
+            if self.cup is not None and np.linalg.norm(seen - self.cup) > 3 * c.along_sd:
+                self.cup_looks.clear()  # it moved: start judging afresh
+            self.cup_looks.append(seen)
+            self.cup = np.mean(self.cup_looks[-50:], axis=0)
 
     def _look_for_place(self, frame: CameraFrame) -> None:
         p = self.perception.estimate(frame, "place")
@@ -292,24 +317,45 @@ class HumanOperator:
             return
         phase = self.phase
         force = percept.master.force_m
-        if phase == "lower" and pushed_down(self.settings.touch, force):
+        touch = self.settings.touch
+        if phase in ("lower", "touch-down") and pushed_down(touch, force):
+            if phase == "touch-down":
+                self._plan(now, np.array([0.0, 0.0, s.touch_rise]), m.tolerance, rotate=False)
             self._advance(now)
             return
-        if phase in ("pre-grasp", "enclose") and not self.gripper and felt(self.settings.touch, force):
+        if phase == "touch-up":
+            if felt(touch, force):
+                self._plan(now, np.array([0.0, 0.0, s.touch_rise]), m.tolerance, rotate=False)
+            else:
+                self._plan(now, np.array([0.0, 0.0, s.touch_rise]), m.tolerance, rotate=False)
+                self.enclose_pen_z = float(self.sub.end[2])
+                self._advance(now)
+            return
+        if phase == "enclose" and not self.gripper and felt(touch, force):
             self.outcome.pushes += 1
-            self._plan(now, -self.settings.touch.back_off * self.a, m.tolerance)
+            self._plan(now, back_off(touch, force, self.a), m.tolerance, rotate=False)
             return
         goal = strat.target(s, phase, self.cup, self._place_point(), self.a, self.grasp)
-        fine = phase in ("pre-grasp", "enclose", "lower")
-        tol = m.tolerance if fine else s.coarse
+        tol = {
+            "enclose": m.tolerance,
+            "lower": m.tolerance,
+            "touch-down": m.tolerance,
+            "pre-grasp": 2 * m.tolerance,
+        }.get(phase, s.coarse)
         err = goal - self.gripper_belief
+        if phase == "enclose":
+            err[2] = (self.enclose_pen_z - self.pen[2]) * self.master.scale
         if np.linalg.norm(err) <= tol and abs(self.yaw_target - self.yaw) <= m.yaw_tolerance:
             self._advance(now)
             return
         self._plan(now, err, tol)
 
-    def _plan(self, now: float, err: np.ndarray, tol: float) -> None:
-        d, think = mental_rotation(self.frames, self.psi, err, self.rng)
+    def _plan(self, now: float, err: np.ndarray, tol: float, rotate: bool = True) -> None:
+        """Plan a submovement for a wanted slave displacement `err` (3,) [m] seen in the
+        image (`rotate`: through the mental rotation; off for a felt vertical move)."""
+        d, think = (
+            mental_rotation(self.frames, self.psi, err, self.rng) if rotate else (err, 0.0)
+        )
         self.outcome.thinking += think
         delta, cut = limit_move(
             self.settings.workspace,
@@ -331,11 +377,14 @@ class HumanOperator:
         )
         self.outcome.submovements += 1
         self.ready = self.sub.t_end + self.movement.delay
+        self.judgement = self.perception.judgement(2)
 
     def _advance(self, now: float) -> None:
         nxt = {
             "above": "pre-grasp",
-            "pre-grasp": "enclose",
+            "pre-grasp": "touch-down",
+            "touch-down": "touch-up",
+            "touch-up": "enclose",
             "enclose": "close",
             "lift": "transfer",
             "transfer": "lower",

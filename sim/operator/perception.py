@@ -1,7 +1,8 @@
 """Perception: where the gripper, the cup and the markers are, judged from the head camera.
 
 Model: an object is seen where its pixels are (MuJoCo's segmentation by geom id);
-what is hidden is not known. The direction of the viewing ray to an object is the
+what is hidden is not known, and an object that touches the robot's outline in
+the image (partly hidden behind it) is seen but not measured. The direction of the viewing ray to an object is the
 centroid of its visible pixels, read with an angular spread `across_sd` (visual
 acuity on a screen); its distance along the ray comes from its apparent size for
 an object of known shape (the cup: an upright cylinder, depth = f·sqrt(area /
@@ -26,6 +27,9 @@ import numpy as np
 from itcm.errors import InvalidSetting
 from sim.teleop import CameraFrame
 
+GEOM = 5
+"""`mujoco.mjtObj.mjOBJ_GEOM`: the object type of a geom in the segmentation."""
+
 
 @dataclass(frozen=True)
 class PerceptionSettings:
@@ -34,9 +38,12 @@ class PerceptionSettings:
     Attributes:
         across_sd: angular spread across the viewing ray [rad] (1°: pointing at a
             spot of a screen image; our guess).
-        along_sd: relative spread of the distance along the ray (8 % of the
-            distance without a depth cue; our guess after OPERATOR-MODELS.md's
-            "depth is judged far worse").
+        along_sd: relative spread of the distance along the ray (4 % of the
+            distance without a depth cue, against 1.75 % across; our guess after
+            OPERATOR-MODELS.md's "depth is judged far worse").
+        shared_depth: fraction of the along-ray misjudgement's variance shared by all
+            objects of one look (0.8: our guess; the depth of nearby objects is
+            judged better relative to each other than absolutely).
         shadow_gain: factor on `along_sd` when the gripper's shadow is seen (0.5: our
             guess; the thesis' operators judged depth from the shadow).
         min_pixels: fewer visible pixels than this and an object counts as unseen.
@@ -44,14 +51,23 @@ class PerceptionSettings:
     """
 
     across_sd: float = 0.0175
-    along_sd: float = 0.08
+    along_sd: float = 0.04
+    shared_depth: float = 0.8
     shadow_gain: float = 0.5
     min_pixels: int = 12
     shadow_window: int = 2
 
     def __post_init__(self) -> None:
-        if self.across_sd < 0 or self.along_sd < 0 or not 0 < self.shadow_gain <= 1:
-            raise InvalidSetting(f"perception spreads must be ≥ 0, shadow_gain in (0, 1]: {self}")
+        if (
+            self.across_sd < 0
+            or self.along_sd < 0
+            or not 0 < self.shadow_gain <= 1
+            or not 0 <= self.shared_depth <= 1
+        ):
+            raise InvalidSetting(
+                f"perception spreads must be ≥ 0, shadow_gain in (0, 1], shared_depth in "
+                f"[0, 1]: {self}"
+            )
 
 
 @dataclass(frozen=True)
@@ -123,6 +139,7 @@ class Perception:
         settings: the model's spreads.
         objects: name → `SeenObject` (which geoms, what size).
         table_geoms: geom ids of the table top (where a shadow can be seen).
+        robot_geoms: geom ids of the robot (what can hide the cup).
         rng: the operator's random generator.
     """
 
@@ -131,12 +148,32 @@ class Perception:
         settings: PerceptionSettings,
         objects: dict[str, SeenObject],
         table_geoms: tuple[int, ...],
+        robot_geoms: tuple[int, ...],
         rng: np.random.Generator,
     ) -> None:
         self.settings = settings
         self.objects = objects
         self.table_geoms = np.asarray(table_geoms)
+        self.robot_geoms = np.asarray(robot_geoms)
         self.rng = rng
+
+    def judgement(self, n: int) -> np.ndarray:
+        """Standard normal draws (n, 3) of one look's misjudgement of n objects (along,
+        across, across); the along-ray parts share `shared_depth` of their variance."""
+        z = self.rng.standard_normal((n, 3))
+        rho = self.settings.shared_depth
+        z[:, 0] = np.sqrt(rho) * self.rng.standard_normal() + np.sqrt(1 - rho) * z[:, 0]
+        return z
+
+    def hidden_in_part(self, frame: CameraFrame, mask: np.ndarray) -> bool:
+        """Does the object's pixel `mask` (H, W) border the robot's pixels (1 px around)?"""
+        grown = mask.copy()
+        grown[1:] |= mask[:-1]
+        grown[:-1] |= mask[1:]
+        grown[:, 1:] |= mask[:, :-1]
+        grown[:, :-1] |= mask[:, 1:]
+        robot = np.isin(frame.segmentation[..., 0], self.robot_geoms)
+        return bool(np.any(grown & robot))
 
     def measure(
         self, frame: CameraFrame, name: str, expected: np.ndarray | None = None
@@ -144,11 +181,14 @@ class Perception:
         """Noise-free reading of object `name`: unit ray (3,) in `base_footprint` and the
         distance along it [m] (from its apparent size, or from the `expected` position
         (3,) in `base_footprint` projected onto the ray); None when too little is
-        visible or an object of unknown size has no expectation."""
+        visible, partly hidden behind the robot (a sized object), or an object of unknown
+        size has no expectation."""
         obj = self.objects[name]
-        mask = np.isin(frame.segmentation[..., 0], obj.geoms) & (frame.segmentation[..., 1] == 5)
+        mask = np.isin(frame.segmentation[..., 0], obj.geoms) & (frame.segmentation[..., 1] == GEOM)
         rows, cols = np.nonzero(mask)
         if len(rows) < self.settings.min_pixels:
+            return None
+        if obj.cylinder is not None and self.hidden_in_part(frame, mask):
             return None
         ray_cam = pixel_rays(frame, np.array([[cols.mean(), rows.mean()]]))[0]
         ray = frame.T_base_cam[:3, :3] @ ray_cam
@@ -177,12 +217,16 @@ class Perception:
         name: str,
         expected: np.ndarray | None = None,
         table_z: float | None = None,
+        z: np.ndarray | None = None,
     ) -> Estimate | None:
         """A noisy estimate of object `name` in `base_footprint`, or None if unseen.
 
         `expected` (3,) [m] is where the operator expects it (see `measure`);
         `table_z` [m] (the table top's height in `base_footprint`, as the operator
-        judges it) enables the shadow cue for this object.
+        judges it) enables the shadow cue for this object. `z` (3,) are the standard
+        normal draws of the misjudgement (along, across, across); the operator holds
+        one judgement per look at a resting scene, so it passes the same draws until
+        something moves; None draws fresh ones.
         """
         reading = self.measure(frame, name, expected)
         if reading is None:
@@ -196,6 +240,6 @@ class Perception:
         e1 = np.cross(ray, [0.0, 0.0, 1.0])
         e1 = e1 / np.linalg.norm(e1) if np.linalg.norm(e1) > 1e-9 else frame.T_base_cam[:3, 0]
         e2 = np.cross(ray, e1)
-        z = self.rng.standard_normal(3)
+        z = self.rng.standard_normal(3) if z is None else z
         noisy = p + along * z[0] * ray + across * (z[1] * e1 + z[2] * e2)
         return Estimate(noisy, ray, float(along), float(across), bool(shadow))

@@ -1,8 +1,10 @@
 """Strategy: the pick-and-place as the thesis' participants were briefed to do it.
 
 Couple; approach the cup from above its pre-grasp (the table is in the way from
-below); down to the pre-grasp; enclose it; close the gripper; lift; transfer low
-over the table; lower until the table is felt (or the place height is reached);
+below); down to the pre-grasp; on down until the table is felt, then up by
+`touch_rise` until it is no longer felt and once more (the thesis' participants
+felt the table to find the height); in at that pen height to enclose the cup; close the gripper; lift; transfer low
+over the table; lower until the table is felt (aiming `touch_depth` below the place height);
 release; if the cup is seen outside the place circle, back off and re-grasp it
 (up to `corrections` times); retreat; uncouple. A phase that takes longer than
 `phase_timeout` ends the trial as failed (stuck).
@@ -26,6 +28,8 @@ PHASES = (
     "watch",
     "above",
     "pre-grasp",
+    "touch-down",
+    "touch-up",
     "enclose",
     "close",
     "lift",
@@ -51,11 +55,17 @@ class StrategySettings:
         clearance: height of the approach above the pre-grasp (0.12: our guess).
         pre_grasp: distance of the pre-grasp back along the approach (0.10: one
             cup and a half; our guess).
+        touch_rise: step up [m] at the slave after the table was felt, repeated
+            until it is no longer felt (0.025: felt with the fingertips, whose lower
+            edge lies 0.014 m below the TCP, the palm's 0.025 m below it must clear
+            the table's front edge).
+        touch_depth: how far below the believed cup height the operator reaches
+            down looking for the table (0.08: our guess).
         lift: lift height after closing (0.10, as `sim.reach`'s pick check).
         transfer_height: height above the place position while transferring
             ("low over the table"; 0.06: our guess).
-        retreat: distance back along the approach and up to retreat to (0.25, 0.20:
-            beyond 0.30 m from the place position, where tct ends).
+        retreat: distance back along the approach and up to retreat to (0.25, 0.25:
+            0.35 m from the place position, beyond the 0.30 m where tct ends).
         coarse: tolerance of the free moves (above, lift, transfer, retreat) (0.03).
         place_radius: the cup's centre must be this close to the marker's [m] (the
             place circle: the 0.06-m marker less 0.02 m margin; our guess).
@@ -69,9 +79,11 @@ class StrategySettings:
     watch: float = 2.0
     clearance: float = 0.12
     pre_grasp: float = 0.10
+    touch_rise: float = 0.025
+    touch_depth: float = 0.08
     lift: float = 0.10
     transfer_height: float = 0.06
-    retreat: tuple[float, float] = (0.25, 0.20)
+    retreat: tuple[float, float] = (0.25, 0.25)
     coarse: float = 0.03
     place_radius: float = 0.04
     corrections: int = 2
@@ -111,7 +123,8 @@ def target(
     Args:
         cup: believed cup grasp point (3,); place: believed place point (3,) (the
             marker at the grasp height); a: approach direction (3,); grasp: where
-            the gripper closed (3,).
+            the gripper closed (3,). The enclosing height is the operator's pen
+            height (see `sim.operator.human`), not a target here.
     """
     s = settings
     up = np.array([0.0, 0.0, 1.0])
@@ -119,6 +132,8 @@ def target(
         return cup - s.pre_grasp * a + s.clearance * up
     if phase == "pre-grasp":
         return cup - s.pre_grasp * a
+    if phase == "touch-down":
+        return cup - s.pre_grasp * a - s.touch_depth * up
     if phase == "enclose":
         return cup
     if phase == "lift":
@@ -126,7 +141,7 @@ def target(
     if phase == "transfer":
         return place + s.transfer_height * up
     if phase == "lower":
-        return place + 0.005 * up
+        return place - s.touch_depth * up
     if phase == "clear":
         return grasp - s.pre_grasp * a + 0.5 * s.clearance * up
     if phase == "retreat":

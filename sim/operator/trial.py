@@ -1,0 +1,259 @@
+"""One trial of the pick-and-place by a simulated participant, headless.
+
+The experimenter's side: the robot is put at the condition's base pose (on the
+loaded model), the head looks between the two markers, the participant's
+`HumanOperator` drives through the one `TeleopLoop`, and the outcome is judged on
+the simulator's truth: failed when the cup fell, left the robot's reach, or the
+operator gave up (stuck) or ran out of time; successful when the operator finished
+with the cup upright inside the place circle.
+
+tct (SPEC.md §6): from coupling until the TCP is 0.30 m from the place position
+(after the cup was released there), measured per control period.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from itcm.errors import InvalidSetting
+from itcm.merge import BasePose
+from sim.controller import ControllerSettings
+from sim.master import MasterDevice, MasterSettings
+from sim.operator.human import HumanOperator, OperatorSettings, SceneKnowledge
+from sim.operator.participant import draw_participant
+from sim.physics import Physics
+from sim.scene import CameraSettings, SceneSettings
+from sim.sinks import BagSink, MetricsSink, VideoSink
+from sim.slave import Slave
+from sim.teleop import CameraFrame, LoopSettings, TeleopLoop
+
+
+@dataclass(frozen=True)
+class TrialSettings:
+    """The experimenter's numbers (a scenario's `[trial]` table).
+
+    Attributes:
+        max_seconds: time limit of a trial [s] (our guess: ~5× an expert's time).
+        joint_state_hz: `/joint_states` rate of the bag [Hz].
+        fallen_tilt_deg: the cup fell when its axis tilts more than this [deg].
+        reach: the cup left the robot's reach when its horizontal distance from the
+            base exceeds this [m] (the TIAGo arm's reach from the torso ≈ 1 m plus
+            the lift-free shoulder offset; our figure).
+        circle_radius: radius of the place circle [m] (the place marker's, 0.06 m).
+        retreat_distance: tct ends at this TCP distance from the place position [m]
+            (SPEC.md §6).
+        camera: width, height [px] the head camera is rendered at for the operator
+            (small: the operator's update rate × its cost sets the real-time factor).
+        perception: render the head camera for the operator (off: the operator gets
+            no camera and cannot see; only for benchmarking the loop).
+        lift: lift [m] for poses that do not give one (the expert's, SPEC.md §6).
+        video_fps: frames per simulated second of `--video` [Hz].
+    """
+
+    max_seconds: float = 150.0
+    joint_state_hz: float = 50.0
+    fallen_tilt_deg: float = 45.0
+    reach: float = 1.15
+    circle_radius: float = 0.06
+    retreat_distance: float = 0.30
+    camera: tuple[int, int] = (240, 180)
+    perception: bool = True
+    lift: float = 0.03
+    video_fps: int = 15
+
+    def __post_init__(self) -> None:
+        if self.max_seconds <= 0 or self.circle_radius <= 0 or self.reach <= 0:
+            raise InvalidSetting(f"trial times and distances must be > 0: {self}")
+
+
+TRIAL_MASTER = MasterSettings(filter=False, slave_origin=(0.75, 0.0, 0.60))
+"""The master of a trial: no recording filter, and the pen's centre 0.75 m ahead of
+the base (ours: the pen's 7-cm depth × 8 then spans 0.47–1.03 m ahead, its width
+±0.64 m, its height 0.12–1.08 m)."""
+
+
+@dataclass(frozen=True)
+class TrialScenario:
+    """Everything a trial needs besides the pose, participant and seed."""
+
+    scene: SceneSettings = field(default_factory=SceneSettings)
+    master: MasterSettings = field(default_factory=lambda: TRIAL_MASTER)
+    controller: ControllerSettings = field(default_factory=ControllerSettings)
+    operator: OperatorSettings = field(default_factory=OperatorSettings)
+    trial: TrialSettings = field(default_factory=TrialSettings)
+
+
+class SegmentationLoop(TeleopLoop):
+    """The `TeleopLoop` whose head-camera frames carry the segmentation only.
+
+    The simulated operator reads segmentation, never colour, and an RGB frame with
+    the lamp's shadows costs several times a segmentation frame in software GL;
+    `rgb` is an empty (0, 0, 3) array.
+    """
+
+    def camera(self) -> CameraFrame:
+        p = self.physics
+        return CameraFrame(
+            rgb=np.zeros((0, 0, 3), np.uint8),
+            segmentation=p.render_segmentation(),
+            fovy=math.radians(p.settings.camera.fovy_deg),
+            T_base_cam=p.in_base(p.camera_pose()),
+        )
+
+
+def scene_knowledge(model: mujoco.MjModel) -> SceneKnowledge:
+    """Geom ids of the visible geoms of the gripper's palm, cup, place marker and table
+    top, and of the robot (every geom not of the room, table or cup)."""
+
+    def ids(*names: str) -> tuple[int, ...]:
+        return tuple(int(model.geom(n).id) for n in names)
+
+    return SceneKnowledge(
+        gripper=ids("gripper_palm_visual"),
+        cup=ids("cup_visual"),
+        place_marker=ids("room_place_marker"),
+        table=ids("table_top_visual", "room_pick_marker", "room_place_marker"),
+        robot=tuple(
+            i
+            for i in range(model.ngeom)
+            if not model.geom(i).name.startswith(("room_", "table_", "cup_"))
+        ),
+    )
+
+
+class _Judge:
+    """A sink that watches the trial for the experimenter (truth): tct's end, the
+    cup's fall or its leaving the reach."""
+
+    def __init__(self, settings: TrialSettings, place_base: np.ndarray) -> None:
+        self.s, self.place = settings, place_base
+        self.released = False
+        self.tct_end: float | None = None
+        self.failure: str | None = None
+
+    def period(self, loop: TeleopLoop) -> None:
+        truth = loop.truth()
+        cup = truth.T_base_cup
+        if math.degrees(math.acos(np.clip(cup[2, 2], -1, 1))) > self.s.fallen_tilt_deg:
+            self.failure = "cup fell"
+        elif np.linalg.norm(cup[:2, 3]) > self.s.reach:
+            self.failure = "cup out of reach"
+        d = float(np.linalg.norm(truth.T_base_tcp[:3, 3] - self.place))
+        if self.released and self.tct_end is None and d >= self.s.retreat_distance:
+            self.tct_end = loop.time
+
+    def close(self) -> None:
+        return None
+
+
+def resolve_pose(pose: BasePose, scenario: TrialScenario) -> SceneSettings:
+    """The scene with the base at `pose` (in the world = task frame) and its lift."""
+    s = scenario.trial
+    cam = CameraSettings(scenario.scene.camera.fovy_deg, s.camera[0], s.camera[1])
+    return dataclasses.replace(
+        scenario.scene, base_pose=(pose.x, pose.y, pose.yaw), lift=pose.lift, camera=cam
+    )
+
+
+def run_trial(
+    scenario: TrialScenario,
+    pose: BasePose,
+    participant: int = 0,
+    repetition: int = 1,
+    seed: int = 0,
+    bag: Path | None = None,
+    video: Path | None = None,
+) -> dict[str, Any]:
+    """Run one trial from base pose `pose` (world = task frame, with its lift).
+
+    Args:
+        participant: k of the participant drawn from `scenario.operator.participants`
+            with `seed`; repetition: n ≥ 1 (practice).
+        bag: write the ROS 2 bag there (with the truth topics); video: the head
+            camera as MP4 there.
+
+    Returns:
+        The trial's record (JSON-ready): success, failure, tct [s], the cup's final
+        distance to the place circle's centre [m], phase times [s], the operator's
+        counts, the pose and the simulated time [s] (no wall time: the same seed
+        gives the same record).
+    """
+    physics = Physics(resolve_pose(pose, scenario))
+    s = scenario.scene
+    table_z = s.table.height
+    mid = np.array([(s.pick_xy[0] + s.place_xy[0]) / 2, (s.pick_xy[1] + s.place_xy[1]) / 2, table_z])
+    physics.look_at(mid)
+    place_world = np.array([*s.place_xy, table_z + s.cup.height * 0.45, 1.0])
+    place_base = np.linalg.solve(physics.base_pose(), place_world)[:3]
+    slave = Slave(physics, scenario.controller)
+    who = draw_participant(scenario.operator.participants, participant, seed)
+    operator = HumanOperator(
+        scenario.operator,
+        who,
+        repetition,
+        scenario.master,
+        scene_knowledge(physics.model),
+        (seed, participant, repetition),
+    )
+    judge = _Judge(scenario.trial, place_base)
+    metrics = MetricsSink()
+    sinks: list[Any] = [judge, metrics]
+    if bag is not None:
+        sinks.append(BagSink(bag, scenario.trial.joint_state_hz, truth=True))
+    if video is not None:
+        sinks.append(VideoSink(video, scenario.trial.video_fps))
+    loop_settings = LoopSettings(perception=scenario.trial.perception)
+    failure = None
+    with SegmentationLoop(operator, MasterDevice(scenario.master), slave, sinks, loop_settings) as loop:
+        while not operator.finished:
+            if loop.time >= scenario.trial.max_seconds:
+                failure = f"time limit {scenario.trial.max_seconds:.0f} s"
+                break
+            loop.update()
+            judge.released = judge.released or "release" in operator.outcome.phase_times
+            if judge.failure is not None:
+                failure = judge.failure
+                break
+        sim_seconds = loop.time
+        cup = physics.in_base(physics.cup_pose())
+        cup_world = physics.cup_pose()[:2, 3]
+    physics.close()
+    out = operator.outcome
+    failure = failure or out.gave_up
+    place_xy = np.asarray(s.place_xy)
+    distance = float(np.linalg.norm(cup_world - place_xy))
+    upright = math.degrees(math.acos(np.clip(cup[2, 2], -1, 1))) <= scenario.trial.fallen_tilt_deg
+    if failure is None and not (upright and distance <= scenario.trial.circle_radius):
+        failure = "cup outside the place circle"
+    coupled = out.phase_times.get("watch")
+    tct = (
+        judge.tct_end - coupled
+        if failure is None and judge.tct_end is not None and coupled is not None
+        else None
+    )
+    return {
+        "success": failure is None,
+        "failure": failure,
+        "tct_s": tct,
+        "cup_distance_m": distance,
+        "phase_times_s": out.phase_times,
+        "events": [[t, p] for t, p in out.events],
+        "corrections": out.corrections,
+        "pushes_felt": out.pushes,
+        "edge_hits": out.edge_hits,
+        "submovements": out.submovements,
+        "thinking_s": out.thinking,
+        "participant": dataclasses.asdict(who),
+        "repetition": repetition,
+        "seed": seed,
+        "pose_world": pose.as_dict(),
+        "metrics": metrics.summary(),
+        "sim_seconds": sim_seconds,
+    }
