@@ -26,6 +26,7 @@ BUILTIN_COMMANDS: tuple[tuple[str, str, str, str | None], ...] = (
     ("scene", "sim.commands.scene", "add_scene_command", "sim"),
     ("record", "sim.commands.record", "add_record_command", "sim"),
     ("demo", "sim.commands.demo", "add_demo_command", "sim"),
+    ("trial", "sim.commands.trial", "add_trial_command", "sim"),
 )
 
 

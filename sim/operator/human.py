@@ -275,7 +275,7 @@ class HumanOperator:
         elif phase == "release":
             if now - self.phase_start >= s.release_wait:
                 self.grasp = self.gripper_belief.copy()
-                self._enter("check", now)
+                self._enter("clear", now)
         elif phase == "check":
             self._check(now)
         elif phase == "uncouple":
@@ -295,14 +295,14 @@ class HumanOperator:
         self._enter("above", now)
 
     def _check(self, now: float) -> None:
-        if self.cup is None or self.place is None:
+        if not self.cup_looks:
             return
         off = np.linalg.norm((self.cup - self.place)[:2])
         if off <= self.settings.strategy.place_radius:
             self._enter("retreat", now)
         elif self.outcome.corrections < self.settings.strategy.corrections:
             self.outcome.corrections += 1
-            self._enter("clear", now)
+            self._start_grasp(now)
         else:
             self._enter("retreat", now)
 
@@ -336,16 +336,15 @@ class HumanOperator:
             self._plan(now, back_off(touch, force, self.a), m.tolerance, rotate=False)
             return
         goal = strat.target(s, phase, self.cup, self._place_point(), self.a, self.grasp)
-        tol = {
-            "enclose": m.tolerance,
-            "lower": m.tolerance,
-            "touch-down": m.tolerance,
-            "pre-grasp": 2 * m.tolerance,
-        }.get(phase, s.coarse)
+        tol = m.tolerance if phase in ("enclose", "lower", "touch-down") else s.coarse
         err = goal - self.gripper_belief
+        miss = float(np.linalg.norm(err))
         if phase == "enclose":
             err[2] = (self.enclose_pen_z - self.pen[2]) * self.master.scale
-        if np.linalg.norm(err) <= tol and abs(self.yaw_target - self.yaw) <= m.yaw_tolerance:
+            along = float(err @ self.a)
+            across = float(np.linalg.norm(err - along * self.a))
+            miss = max(across, abs(along) / s.finger_reach)
+        if miss <= tol and abs(self.yaw_target - self.yaw) <= m.yaw_tolerance:
             self._advance(now)
             return
         self._plan(now, err, tol)
@@ -353,9 +352,7 @@ class HumanOperator:
     def _plan(self, now: float, err: np.ndarray, tol: float, rotate: bool = True) -> None:
         """Plan a submovement for a wanted slave displacement `err` (3,) [m] seen in the
         image (`rotate`: through the mental rotation; off for a felt vertical move)."""
-        d, think = (
-            mental_rotation(self.frames, self.psi, err, self.rng) if rotate else (err, 0.0)
-        )
+        d, think = mental_rotation(self.frames, self.psi, err, self.rng) if rotate else (err, 0.0)
         self.outcome.thinking += think
         delta, cut = limit_move(
             self.settings.workspace,
@@ -389,14 +386,14 @@ class HumanOperator:
             "lift": "transfer",
             "transfer": "lower",
             "lower": "release",
-            "clear": "above",
+            "clear": "check",
             "retreat": "uncouple",
         }[self.phase]
         if nxt == "close":
             self.gripper = True
+            self.cup_looks.clear()
         if nxt == "release":
             self.gripper = False
-        if nxt == "above":
-            self._start_grasp(now)
-            return
+        if nxt == "check":
+            self.cup_looks.clear()
         self._enter(nxt, now)

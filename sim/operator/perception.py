@@ -2,16 +2,17 @@
 
 Model: an object is seen where its pixels are (MuJoCo's segmentation by geom id);
 what is hidden is not known, and an object that touches the robot's outline in
-the image (partly hidden behind it) is seen but not measured. The direction of the viewing ray to an object is the
-centroid of its visible pixels, read with an angular spread `across_sd` (visual
-acuity on a screen); its distance along the ray comes from its apparent size for
-an object of known shape (the cup: an upright cylinder, depth = f·sqrt(area /
-pixels)), and for the gripper, whose outline changes with its pose, from where the
-operator expects it along that ray (its pen through the master's known static
-mapping); either is read with a relative spread `along_sd` (monocular depth is
-judged far worse than position across the ray, OPERATOR-MODELS.md). When the gripper's shadow on the
-table is visible (not hidden by the arm) the operator judges the gripper's height
-and depth from it, and its along-ray spread shrinks by `shadow_gain`.
+the image (partly hidden behind it) is seen but not measured. The direction of
+the viewing ray to an object is the centroid of its visible pixels, read with an
+angular spread `across_sd` (visual acuity on a screen); its distance along the
+ray comes from its apparent size for an object of known shape (the cup: an
+upright cylinder, depth = f·sqrt(area / pixels)), and for the gripper, whose
+outline changes with its pose, from where the operator expects it along that ray
+(its pen through the master's known static mapping); either is read with a
+relative spread `along_sd` (monocular depth is judged far worse than position
+across the ray, OPERATOR-MODELS.md). When the gripper's shadow on the table is
+visible (not hidden by the arm) the operator judges the gripper's height and
+depth from it, and its along-ray spread shrinks by `shadow_gain`.
 
 Frames: estimates are in `base_footprint` (the operator knows the robot's own
 camera pose from its head, `CameraFrame.T_base_cam`); the optical frame is z
@@ -118,7 +119,9 @@ def pixel_rays(frame: CameraFrame, uv: np.ndarray) -> np.ndarray:
     """Unit rays (N, 3) in the optical frame through pixel centres `uv` (N, 2) (column, row)."""
     h, w = frame.segmentation.shape[:2]
     f = focal_px(frame)
-    d = np.column_stack([(uv[:, 0] + 0.5 - w / 2) / f, (uv[:, 1] + 0.5 - h / 2) / f, np.ones(len(uv))])
+    d = np.column_stack(
+        [(uv[:, 0] + 0.5 - w / 2) / f, (uv[:, 1] + 0.5 - h / 2) / f, np.ones(len(uv))]
+    )
     return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
@@ -205,7 +208,7 @@ class Perception:
         if uv is None:
             return False
         h, w = frame.segmentation.shape[:2]
-        c, r, k = int(round(uv[0])), int(round(uv[1])), self.settings.shadow_window
+        c, r, k = round(float(uv[0])), round(float(uv[1])), self.settings.shadow_window
         if not (k <= c < w - k and k <= r < h - k):
             return False
         patch = frame.segmentation[r - k : r + k + 1, c - k : c + k + 1, 0]

@@ -3,10 +3,11 @@
 Couple; approach the cup from above its pre-grasp (the table is in the way from
 below); down to the pre-grasp; on down until the table is felt, then up by
 `touch_rise` until it is no longer felt and once more (the thesis' participants
-felt the table to find the height); in at that pen height to enclose the cup; close the gripper; lift; transfer low
-over the table; lower until the table is felt (aiming `touch_depth` below the place height);
-release; if the cup is seen outside the place circle, back off and re-grasp it
-(up to `corrections` times); retreat; uncouple. A phase that takes longer than
+felt the table to find the height); in at that pen height to enclose the cup;
+close the gripper; lift; transfer low over the table; lower until the table is
+felt (aiming `touch_depth` below the place height); release; up, clear of the
+cup; if the cup is seen outside the place circle, re-grasp it (up to
+`corrections` times); retreat; uncouple. A phase that takes longer than
 `phase_timeout` ends the trial as failed (stuck).
 
 Targets are TCP positions in `base_footprint` built from what the operator
@@ -36,12 +37,12 @@ PHASES = (
     "transfer",
     "lower",
     "release",
-    "check",
     "clear",
+    "check",
     "retreat",
     "uncouple",
 )
-"""The phases in order ("clear" only after a failed check, then "above" again)."""
+"""The phases in order (after a failed "check" the operator goes back to "above")."""
 
 
 @dataclass(frozen=True)
@@ -66,9 +67,13 @@ class StrategySettings:
             ("low over the table"; 0.06: our guess).
         retreat: distance back along the approach and up to retreat to (0.25, 0.25:
             0.35 m from the place position, beyond the 0.30 m where tct ends).
-        coarse: tolerance of the free moves (above, lift, transfer, retreat) (0.03).
+        finger_reach: factor on the enclosing tolerance along the approach: the
+            fingers, 0.08 m long, straddle the cup over a longer stretch along the
+            approach than across it (2.5: our figure).
+        coarse: tolerance of the free moves (above, pre-grasp, lift, transfer, retreat,
+            clear) [m] (0.03: our guess).
         place_radius: the cup's centre must be this close to the marker's [m] (the
-            place circle: the 0.06-m marker less 0.02 m margin; our guess).
+            place circle: the 0.06-m marker less 0.01 m margin; our guess).
         corrections: re-grasps allowed after a check.
         close_wait, release_wait: time given to the gripper [s].
         phase_timeout: a phase longer than this is stuck [s] (our guess).
@@ -84,8 +89,9 @@ class StrategySettings:
     lift: float = 0.10
     transfer_height: float = 0.06
     retreat: tuple[float, float] = (0.25, 0.25)
+    finger_reach: float = 2.5
     coarse: float = 0.03
-    place_radius: float = 0.04
+    place_radius: float = 0.05
     corrections: int = 2
     close_wait: float = 0.8
     release_wait: float = 0.6
@@ -143,7 +149,7 @@ def target(
     if phase == "lower":
         return place - s.touch_depth * up
     if phase == "clear":
-        return grasp - s.pre_grasp * a + 0.5 * s.clearance * up
+        return grasp + 0.5 * s.clearance * up
     if phase == "retreat":
         return place - s.retreat[0] * a + s.retreat[1] * up
     raise InvalidSetting(f"phase {phase!r} has no target")

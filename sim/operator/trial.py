@@ -33,6 +33,7 @@ from sim.scene import CameraSettings, SceneSettings
 from sim.sinks import BagSink, MetricsSink, VideoSink
 from sim.slave import Slave
 from sim.teleop import CameraFrame, LoopSettings, TeleopLoop
+from sim.views import overview_camera, write_png
 
 
 @dataclass(frozen=True)
@@ -99,13 +100,17 @@ class SegmentationLoop(TeleopLoop):
     """
 
     def camera(self) -> CameraFrame:
-        p = self.physics
-        return CameraFrame(
-            rgb=np.zeros((0, 0, 3), np.uint8),
-            segmentation=p.render_segmentation(),
-            fovy=math.radians(p.settings.camera.fovy_deg),
-            T_base_cam=p.in_base(p.camera_pose()),
-        )
+        return segmentation_frame(self.physics)
+
+
+def segmentation_frame(physics: Physics) -> CameraFrame:
+    """The head camera now, segmentation only (`rgb` empty (0, 0, 3))."""
+    return CameraFrame(
+        rgb=np.zeros((0, 0, 3), np.uint8),
+        segmentation=physics.render_segmentation(),
+        fovy=math.radians(physics.settings.camera.fovy_deg),
+        T_base_cam=physics.in_base(physics.camera_pose()),
+    )
 
 
 def scene_knowledge(model: mujoco.MjModel) -> SceneKnowledge:
@@ -170,6 +175,7 @@ def run_trial(
     seed: int = 0,
     bag: Path | None = None,
     video: Path | None = None,
+    overview: Path | None = None,
 ) -> dict[str, Any]:
     """Run one trial from base pose `pose` (world = task frame, with its lift).
 
@@ -177,7 +183,7 @@ def run_trial(
         participant: k of the participant drawn from `scenario.operator.participants`
             with `seed`; repetition: n ≥ 1 (practice).
         bag: write the ROS 2 bag there (with the truth topics); video: the head
-            camera as MP4 there.
+            camera as MP4 there; overview: a PNG of the scene at the trial's end.
 
     Returns:
         The trial's record (JSON-ready): success, failure, tct [s], the cup's final
@@ -188,7 +194,9 @@ def run_trial(
     physics = Physics(resolve_pose(pose, scenario))
     s = scenario.scene
     table_z = s.table.height
-    mid = np.array([(s.pick_xy[0] + s.place_xy[0]) / 2, (s.pick_xy[1] + s.place_xy[1]) / 2, table_z])
+    mid = np.array(
+        [(s.pick_xy[0] + s.place_xy[0]) / 2, (s.pick_xy[1] + s.place_xy[1]) / 2, table_z]
+    )
     physics.look_at(mid)
     place_world = np.array([*s.place_xy, table_z + s.cup.height * 0.45, 1.0])
     place_base = np.linalg.solve(physics.base_pose(), place_world)[:3]
@@ -211,7 +219,9 @@ def run_trial(
         sinks.append(VideoSink(video, scenario.trial.video_fps))
     loop_settings = LoopSettings(perception=scenario.trial.perception)
     failure = None
-    with SegmentationLoop(operator, MasterDevice(scenario.master), slave, sinks, loop_settings) as loop:
+    with SegmentationLoop(
+        operator, MasterDevice(scenario.master), slave, sinks, loop_settings
+    ) as loop:
         while not operator.finished:
             if loop.time >= scenario.trial.max_seconds:
                 failure = f"time limit {scenario.trial.max_seconds:.0f} s"
@@ -224,6 +234,8 @@ def run_trial(
         sim_seconds = loop.time
         cup = physics.in_base(physics.cup_pose())
         cup_world = physics.cup_pose()[:2, 3]
+        if overview is not None:
+            write_png(overview, physics.render(overview_camera(physics), 960, 720))
     physics.close()
     out = operator.outcome
     failure = failure or out.gave_up
@@ -253,7 +265,7 @@ def run_trial(
         "participant": dataclasses.asdict(who),
         "repetition": repetition,
         "seed": seed,
-        "pose_world": pose.as_dict(),
+        "pose_world": {k: (v if math.isfinite(v) else None) for k, v in pose.as_dict().items()},
         "metrics": metrics.summary(),
         "sim_seconds": sim_seconds,
     }

@@ -43,6 +43,10 @@ def limit_move(
     if np.all(np.abs(end) <= inner + 1e-12):
         return np.asarray(delta, float), False
     with np.errstate(divide="ignore", invalid="ignore"):
-        room = np.where(delta > 0, (inner - start) / delta, np.where(delta < 0, (-inner - start) / delta, np.inf))
+        room = np.where(
+            delta > 0,
+            (inner - start) / delta,
+            np.where(delta < 0, (-inner - start) / delta, np.inf),
+        )
     fraction = float(np.clip(np.min(room), 0.0, 1.0))
     return fraction * np.asarray(delta, float), True
