@@ -148,7 +148,7 @@ class HumanOperator:
         self.place_samples: list[np.ndarray] = []
         self.place: np.ndarray | None = None
         self.a = np.array([1.0, 0.0, 0.0])
-        self.grasp = np.zeros(3)
+        self.held_z = 0.0
         self.enclose_pen_z = 0.0
         self.cup_looks: list[np.ndarray] = []
         self.yaw_target = 0.0
@@ -243,6 +243,7 @@ class HumanOperator:
     # -- deciding ------------------------------------------------------------
     def _enter(self, phase: str, now: float) -> None:
         self.phase = phase
+        self.phase_moves = 0
         self.phase_start = now
         self.outcome.phase_times[phase] = now
         self.outcome.events.append((now, phase))
@@ -270,11 +271,10 @@ class HumanOperator:
                 self._start_grasp(now)
         elif phase == "close":
             if now - self.phase_start >= s.close_wait:
-                self.grasp = self.gripper_belief.copy()
+                self.held_z = float(self.gripper_belief[2])
                 self._enter("lift", now)
         elif phase == "release":
             if now - self.phase_start >= s.release_wait:
-                self.grasp = self.gripper_belief.copy()
                 self._enter("clear", now)
         elif phase == "check":
             self._check(now)
@@ -299,15 +299,15 @@ class HumanOperator:
             return
         off = np.linalg.norm((self.cup - self.place)[:2])
         if off <= self.settings.strategy.place_radius:
-            self._enter("retreat", now)
+            self._enter("uncouple", now)
         elif self.outcome.corrections < self.settings.strategy.corrections:
             self.outcome.corrections += 1
             self._start_grasp(now)
         else:
-            self._enter("retreat", now)
+            self._enter("uncouple", now)
 
     def _place_point(self) -> np.ndarray:
-        return np.array([self.place[0], self.place[1], self.grasp[2]])
+        return np.array([self.place[0], self.place[1], self.held_z])
 
     def _move(self, percept: Percept, now: float) -> None:
         s, m = self.settings.strategy, self.movement
@@ -335,7 +335,14 @@ class HumanOperator:
             self.outcome.pushes += 1
             self._plan(now, back_off(touch, force, self.a), m.tolerance, rotate=False)
             return
-        goal = strat.target(s, phase, self.cup, self._place_point(), self.a, self.grasp)
+        if phase in ("lift", "clear"):  # straight up by hand, not by eye
+            if self.phase_moves:
+                self._advance(now)
+            else:
+                rise = s.lift if phase == "lift" else 0.5 * s.clearance
+                self._plan(now, np.array([0.0, 0.0, rise]), s.coarse, rotate=False)
+            return
+        goal = strat.target(s, phase, self.cup, self._place_point(), self.a)
         tol = m.tolerance if phase in ("enclose", "lower", "touch-down") else s.coarse
         err = goal - self.gripper_belief
         miss = float(np.linalg.norm(err))
@@ -373,6 +380,7 @@ class HumanOperator:
             self.rng,
         )
         self.outcome.submovements += 1
+        self.phase_moves += 1
         self.ready = self.sub.t_end + self.movement.delay
         self.judgement = self.perception.judgement(2)
 
@@ -386,8 +394,8 @@ class HumanOperator:
             "lift": "transfer",
             "transfer": "lower",
             "lower": "release",
-            "clear": "check",
-            "retreat": "uncouple",
+            "clear": "retreat",
+            "retreat": "check",
         }[self.phase]
         if nxt == "close":
             self.gripper = True
@@ -395,5 +403,5 @@ class HumanOperator:
         if nxt == "release":
             self.gripper = False
         if nxt == "check":
-            self.cup_looks.clear()
+            self.cup_looks.clear()  # look afresh, the gripper out of the way
         self._enter(nxt, now)

@@ -4,10 +4,10 @@ Couple; approach the cup from above its pre-grasp (the table is in the way from
 below); down to the pre-grasp; on down until the table is felt, then up by
 `touch_rise` until it is no longer felt and once more (the thesis' participants
 felt the table to find the height); in at that pen height to enclose the cup;
-close the gripper; lift; transfer low over the table; lower until the table is
-felt (aiming `touch_depth` below the place height); release; up, clear of the
-cup; if the cup is seen outside the place circle, re-grasp it (up to
-`corrections` times); retreat; uncouple. A phase that takes longer than
+close the gripper; lift (by hand: the pen up); transfer low over the table; lower until the table is
+felt (aiming `touch_depth` below the place height); release; up (by hand), clear
+of the cup; retreat; if the cup is then seen outside the place circle, re-grasp
+it (up to `corrections` times); uncouple. A phase that takes longer than
 `phase_timeout` ends the trial as failed (stuck).
 
 Targets are TCP positions in `base_footprint` built from what the operator
@@ -38,8 +38,8 @@ PHASES = (
     "lower",
     "release",
     "clear",
-    "check",
     "retreat",
+    "check",
     "uncouple",
 )
 """The phases in order (after a failed "check" the operator goes back to "above")."""
@@ -122,15 +122,14 @@ def target(
     cup: np.ndarray,
     place: np.ndarray,
     a: np.ndarray,
-    grasp: np.ndarray,
 ) -> np.ndarray:
-    """TCP target (3,) [m] in `base_footprint` of a moving phase.
+    """TCP target (3,) [m] in `base_footprint` of a phase moved by eye ("lift" and
+    "clear" are moved by hand: straight up by `lift`, by half the `clearance`).
 
     Args:
         cup: believed cup grasp point (3,); place: believed place point (3,) (the
-            marker at the grasp height); a: approach direction (3,); grasp: where
-            the gripper closed (3,). The enclosing height is the operator's pen
-            height (see `sim.operator.human`), not a target here.
+            marker at the cup's grasp height); a: approach direction (3,). The
+            enclosing height is the operator's pen height (see `sim.operator.human`).
     """
     s = settings
     up = np.array([0.0, 0.0, 1.0])
@@ -142,14 +141,10 @@ def target(
         return cup - s.pre_grasp * a - s.touch_depth * up
     if phase == "enclose":
         return cup
-    if phase == "lift":
-        return grasp + s.lift * up
     if phase == "transfer":
         return place + s.transfer_height * up
     if phase == "lower":
         return place - s.touch_depth * up
-    if phase == "clear":
-        return grasp + 0.5 * s.clearance * up
     if phase == "retreat":
         return place - s.retreat[0] * a + s.retreat[1] * up
     raise InvalidSetting(f"phase {phase!r} has no target")

@@ -8,7 +8,8 @@ operator gave up (stuck) or ran out of time; successful when the operator finish
 with the cup upright inside the place circle.
 
 tct (SPEC.md §6): from coupling until the TCP is 0.30 m from the place position
-(after the cup was released there), measured per control period.
+(its last crossing after the cup was first released there), measured per control
+period.
 """
 
 from __future__ import annotations
@@ -151,7 +152,9 @@ class _Judge:
         elif np.linalg.norm(cup[:2, 3]) > self.s.reach:
             self.failure = "cup out of reach"
         d = float(np.linalg.norm(truth.T_base_tcp[:3, 3] - self.place))
-        if self.released and self.tct_end is None and d >= self.s.retreat_distance:
+        if d < self.s.retreat_distance:
+            self.tct_end = None  # the last retreat counts (a correction comes back)
+        elif self.released and self.tct_end is None:
             self.tct_end = loop.time
 
     def close(self) -> None:
