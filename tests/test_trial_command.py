@@ -20,7 +20,7 @@ def test_trial_writes_json_and_bag_and_keeps_earlier_output(tmp_path):
     scenario = tmp_path / "s.toml"
     scenario.write_text(SCENARIO)
     out = tmp_path / "t"
-    assert main(["trial", str(scenario), "--pose", "-1.0,-0.3,30", "--out", str(out)]) == 0
+    assert main(["trial", str(scenario), "--pose=-1.0,-0.3,30", "--out", str(out)]) == 0
     record = json.loads((out / "trial.json").read_text())
     assert record["pose"] == "-1.0,-0.3,30" and record["pose_world"]["yaw_deg"] == pytest.approx(
         30.0

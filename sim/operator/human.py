@@ -295,12 +295,16 @@ class HumanOperator:
         self._enter("above", now)
 
     def _check(self, now: float) -> None:
+        s = self.settings.strategy
         if not self.cup_looks:
+            if now >= self.ready and self.phase_moves == 0 and now - self.phase_start >= 1.0:
+                side = np.array([-self.a[1], self.a[0], 0.0]) * s.look_aside
+                self._plan(now, side, s.coarse)  # the gripper hides the cup: move it aside
             return
         off = np.linalg.norm((self.cup - self.place)[:2])
-        if off <= self.settings.strategy.place_radius:
+        if off <= s.place_radius:
             self._enter("uncouple", now)
-        elif self.outcome.corrections < self.settings.strategy.corrections:
+        elif self.outcome.corrections < s.corrections:
             self.outcome.corrections += 1
             self._start_grasp(now)
         else:
