@@ -322,9 +322,11 @@ class HumanOperator:
         phase = self.phase
         force = percept.master.force_m
         touch = self.settings.touch
-        if phase in ("lower", "touch-down") and pushed_down(touch, force):
-            if phase == "touch-down":
-                self._plan(now, np.array([0.0, 0.0, s.touch_rise]), m.tolerance, rotate=False)
+        if phase == "lower" and pushed_down(touch, force):
+            self._advance(now)
+            return
+        if phase == "touch-down" and felt(touch, force):  # the table's top or its edge
+            self._plan(now, np.array([0.0, 0.0, s.touch_rise]), m.tolerance, rotate=False)
             self._advance(now)
             return
         if phase == "touch-up":

@@ -65,9 +65,10 @@ class StrategySettings:
         lift: lift height after closing (0.10, as `sim.reach`'s pick check).
         transfer_height: height above the place position while transferring
             ("low over the table"; 0.06: our guess).
-        retreat: distance back along the approach and up to retreat to (0.36, 0.14:
-            0.39 m from the place position, beyond the 0.30 m where tct ends; low,
-            below the head camera's line of sight to the place marker).
+        retreat: distance back along the approach and up to retreat to (0.30, 0.18:
+            0.35 m from the place position, beyond the 0.30 m where tct ends; low,
+            below the head camera's line of sight to the place marker, and inside
+            the pen's depth: 0.36 m back hit its edge in 8 of 20 Expert trials).
         look_aside: sideways move [m] when the retreated gripper still hides the cup.
         finger_reach: factor on the enclosing tolerance along the approach: the
             fingers, 0.08 m long, straddle the cup over a longer stretch along the
@@ -90,7 +91,7 @@ class StrategySettings:
     touch_depth: float = 0.08
     lift: float = 0.10
     transfer_height: float = 0.06
-    retreat: tuple[float, float] = (0.36, 0.14)
+    retreat: tuple[float, float] = (0.30, 0.18)
     look_aside: float = 0.15
     finger_reach: float = 2.5
     coarse: float = 0.03

@@ -45,8 +45,9 @@ class TrialSettings:
         max_seconds: time limit of a trial [s] (our guess: ~5× an expert's time).
         joint_state_hz: `/joint_states` rate of the bag [Hz].
         fallen_tilt_deg: the cup fell when its axis tilts more than this [deg].
-        reach: the cup left the robot's reach when its horizontal distance from the
-            base exceeds this [m] (the TIAGo arm's reach from the torso ≈ 1 m plus
+        reach: the cup left the robot's reach when pushed to a horizontal distance
+            from the base beyond this (or 2 cm beyond where it stood, if that was
+            already further) [m] (the TIAGo arm's reach from the torso ≈ 1 m plus
             the lift-free shoulder offset; our figure).
         circle_radius: radius of the place circle [m] (the place marker's, 0.06 m).
         retreat_distance: tct ends at this TCP distance from the place position [m]
@@ -138,8 +139,8 @@ class _Judge:
     """A sink that watches the trial for the experimenter (truth): tct's end, the
     cup's fall or its leaving the reach."""
 
-    def __init__(self, settings: TrialSettings, place_base: np.ndarray) -> None:
-        self.s, self.place = settings, place_base
+    def __init__(self, settings: TrialSettings, place_base: np.ndarray, cup_start: float) -> None:
+        self.s, self.place, self.cup_start = settings, place_base, cup_start
         self.released = False
         self.tct_end: float | None = None
         self.failure: str | None = None
@@ -149,8 +150,8 @@ class _Judge:
         cup = truth.T_base_cup
         if math.degrees(math.acos(np.clip(cup[2, 2], -1, 1))) > self.s.fallen_tilt_deg:
             self.failure = "cup fell"
-        elif np.linalg.norm(cup[:2, 3]) > self.s.reach:
-            self.failure = "cup out of reach"
+        elif np.linalg.norm(cup[:2, 3]) > max(self.s.reach, self.cup_start + 0.02):
+            self.failure = "cup out of reach"  # pushed beyond the reach (or further out)
         d = float(np.linalg.norm(truth.T_base_tcp[:3, 3] - self.place))
         if d < self.s.retreat_distance:
             self.tct_end = None  # the last retreat counts (a correction comes back)
@@ -213,7 +214,8 @@ def run_trial(
         scene_knowledge(physics.model),
         (seed, participant, repetition),
     )
-    judge = _Judge(scenario.trial, place_base)
+    cup_start = float(np.linalg.norm(physics.in_base(physics.cup_pose())[:2, 3]))
+    judge = _Judge(scenario.trial, place_base, cup_start)
     metrics = MetricsSink()
     sinks: list[Any] = [judge, metrics]
     if bag is not None:
