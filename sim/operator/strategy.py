@@ -54,8 +54,9 @@ class StrategySettings:
             OPERATOR-MODELS.md).
         watch: longest wait for the gripper to come into view after coupling [s].
         clearance: height of the approach above the pre-grasp (0.12: our guess).
-        pre_grasp: distance of the pre-grasp back along the approach (0.10: one
-            cup and a half; our guess).
+        pre_grasp: distance of the pre-grasp back along the approach (0.12: the
+            fingertips 0.05 m short of the cup, still over the table, whose front
+            edge lies 0.10 m before the cup's centre; our figure).
         touch_rise: step up [m] at the slave after the table was felt, repeated
             until it is no longer felt (0.025: felt with the fingertips, whose lower
             edge lies 0.014 m below the TCP, the palm's 0.025 m below it must clear
@@ -65,10 +66,10 @@ class StrategySettings:
         lift: lift height after closing (0.10, as `sim.reach`'s pick check).
         transfer_height: height above the place position while transferring
             ("low over the table"; 0.06: our guess).
-        retreat: distance back along the approach and up to retreat to (0.30, 0.18:
-            0.35 m from the place position, beyond the 0.30 m where tct ends; low,
-            below the head camera's line of sight to the place marker, and inside
-            the pen's depth: 0.36 m back hit its edge in 8 of 20 Expert trials).
+        retreat: distance back along the approach and up to retreat to (0.30, 0.25:
+            0.39 m from the place position, beyond the 0.30 m where tct ends even
+            when misjudged by a few cm; inside the pen's depth: 0.36 m back hit its
+            edge in 8 of 20 Expert trials).
         look_aside: sideways move [m] when the retreated gripper still hides the cup.
         finger_reach: factor on the enclosing tolerance along the approach: the
             fingers, 0.08 m long, straddle the cup over a longer stretch along the
@@ -86,12 +87,12 @@ class StrategySettings:
     reaction: float = 0.25
     watch: float = 2.0
     clearance: float = 0.12
-    pre_grasp: float = 0.10
+    pre_grasp: float = 0.12
     touch_rise: float = 0.025
     touch_depth: float = 0.08
     lift: float = 0.10
     transfer_height: float = 0.06
-    retreat: tuple[float, float] = (0.30, 0.18)
+    retreat: tuple[float, float] = (0.30, 0.25)
     look_aside: float = 0.15
     finger_reach: float = 2.5
     coarse: float = 0.03
