@@ -24,7 +24,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from itcm.merge import BasePose
+from itcm.taskmap import BasePose
 from sim.operator.trial import TrialScenario, run_trial
 from sim.scene import SceneSettings, base_pose_from_task
 

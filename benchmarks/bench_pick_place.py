@@ -24,10 +24,11 @@ from pathlib import Path
 
 from itcm.builder import build_map
 from itcm.mapfile import load_map
-from itcm.merge import BasePose, plan
+from itcm.merge import plan
 from itcm.recording import load_recording
 from itcm.robot import TiagoKinematics
 from itcm.scenario import load_task_settings
+from itcm.taskmap import BasePose
 from sim.commands.scene import scene_settings
 from sim.reach import ReachCheck, pick_and_place
 from sim.recorder import RecordSettings, record

@@ -17,7 +17,7 @@ import os
 import sys
 import time
 
-from itcm.merge import BasePose
+from itcm.taskmap import BasePose
 from sim.operator.trial import TrialScenario, TrialSettings, run_trial
 from sim.scene import SceneSettings, base_pose_from_task
 

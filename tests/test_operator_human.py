@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from itcm.merge import BasePose
+from itcm.taskmap import BasePose
 from sim.master import MasterDevice
 from sim.operator.human import HumanOperator, OperatorSettings
 from sim.operator.participant import Participant

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from itcm.grid import matrix_from_rpy
-from itcm.merge import BasePose
+from itcm.taskmap import BasePose
 from sim.operator.human import PALM_TO_TCP
 from sim.operator.perception import (
     Perception,

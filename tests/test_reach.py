@@ -10,8 +10,9 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from itcm.grid import Grid
-from itcm.merge import BasePose
-from itcm.task import TaskSettings, make_task
+from itcm.task import make_task
+from itcm.task_settings import TaskSettings
+from itcm.taskmap import BasePose
 from sim.master import MasterDevice
 from sim.reach import (
     ReachCheck,

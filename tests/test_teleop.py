@@ -11,8 +11,9 @@ import pytest
 
 from itcm.errors import InvalidSetting
 from itcm.grid import Grid
-from itcm.merge import BasePose
-from itcm.task import TaskSettings, make_task
+from itcm.task import make_task
+from itcm.task_settings import TaskSettings
+from itcm.taskmap import BasePose
 from sim.master import MasterDevice, MasterSettings
 from sim.physics import Physics
 from sim.reach import ReachCheck, approach_phases, pick_phases, script_master

@@ -16,20 +16,18 @@ import json
 
 import numpy as np
 
-from itcm.commands.build import load_robot
-from itcm.errors import InvalidSetting
 from itcm.metrics import MetricSettings, bag_metrics
 from itcm.robot import TiagoKinematics
-from itcm.settings import from_dict, load_toml
+from itcm.scenario import load_robot
+from itcm.scenario import settings as scenario_settings
 
 
 def run_metrics(args: argparse.Namespace) -> int:
-    settings = MetricSettings()
-    if args.scenario is not None:
-        table = load_toml(args.scenario).get("metrics", {})
-        if not isinstance(table, dict):
-            raise InvalidSetting(f"{args.scenario}: [metrics] must be a table")
-        settings = from_dict(MetricSettings, table, f"{args.scenario} [metrics]")
+    settings = (
+        MetricSettings()
+        if args.scenario is None
+        else scenario_settings(MetricSettings, args.scenario, "metrics")
+    )
     kinematics = TiagoKinematics(load_robot(args.scenario)) if args.place is not None else None
     place = None if args.place is None else np.array(args.place, dtype=float)
     metrics = bag_metrics(args.bag, place, settings, kinematics)

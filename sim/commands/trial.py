@@ -17,14 +17,16 @@ from pathlib import Path
 from itcm.atomic import atomic_path
 from itcm.errors import InvalidSetting, ItcmError
 from itcm.mapfile import load_map
-from itcm.merge import BasePose, plan
+from itcm.merge import plan
+from itcm.scenario import load_task_settings, settings, table
 from itcm.settings import from_dict, load_toml
-from itcm.task import load_task_settings
+from itcm.taskmap import BasePose
+from sim.commands.scene import scene_settings
 from sim.controller import ControllerSettings
 from sim.master import MasterSettings
 from sim.operator.human import OperatorSettings
 from sim.operator.trial import TRIAL_MASTER, TrialScenario, TrialSettings, run_trial
-from sim.scene import SceneSettings, base_pose_from_task
+from sim.scene import base_pose_from_task
 
 POSES = ("expert", "itcm-high", "itcm-low")
 
@@ -33,16 +35,13 @@ def trial_scenario(path: str) -> TrialScenario:
     """The `[scene]`, `[master]`, `[controller]`, `[operator]` and `[trial]` tables of a
     scenario TOML (each optional; the master defaults to `TRIAL_MASTER`)."""
     data = load_toml(path)
-    master = dict(TRIAL_MASTER.__dict__)
-    master.update(data.get("master", {}))
+    master = {**TRIAL_MASTER.__dict__, **table(path, "master", data)}
     return TrialScenario(
-        scene=from_dict(SceneSettings, data.get("scene", {}), f"{path}: [scene]"),
-        master=from_dict(MasterSettings, master, f"{path}: [master]"),
-        controller=from_dict(
-            ControllerSettings, data.get("controller", {}), f"{path}: [controller]"
-        ),
-        operator=from_dict(OperatorSettings, data.get("operator", {}), f"{path}: [operator]"),
-        trial=from_dict(TrialSettings, data.get("trial", {}), f"{path}: [trial]"),
+        scene=scene_settings(path),
+        master=from_dict(MasterSettings, master, f"{path} [master]"),
+        controller=settings(ControllerSettings, path, "controller", data),
+        operator=settings(OperatorSettings, path, "operator", data),
+        trial=settings(TrialSettings, path, "trial", data),
     )
 
 

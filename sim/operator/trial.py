@@ -24,7 +24,7 @@ import mujoco
 import numpy as np
 
 from itcm.errors import InvalidSetting
-from itcm.merge import BasePose
+from itcm.taskmap import BasePose
 from sim.controller import ControllerSettings
 from sim.master import MasterDevice, MasterSettings
 from sim.operator.human import HumanOperator, OperatorSettings, SceneKnowledge
