@@ -10,12 +10,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import shutil
 import time
 from pathlib import Path
 
+from itcm import outputs
 from itcm.atomic import atomic_path
-from itcm.errors import InvalidSetting, ItcmError
+from itcm.commands.flags import natural_int
+from itcm.errors import InvalidSetting
 from itcm.mapfile import load_map
 from itcm.merge import plan
 from itcm.scenario import load_task_settings, settings, table
@@ -69,53 +70,38 @@ def resolve_base(
     return BasePose(x, y, math.radians(yaw_deg), lift, float("nan"))
 
 
-def _prepare(out: Path, overwrite: bool) -> None:
-    if out.exists():
-        if not (overwrite and (out / "trial.json").is_file()):
-            raise ItcmError(
-                f"{out} exists; pass --overwrite to replace an earlier trial there"
-                if overwrite is False
-                else f"{out} exists and holds no earlier trial (no trial.json): not replaced"
-            )
-        for name in ("bag", "head_camera.mp4", "overview.png", "trial.json"):
-            target = out / name
-            if target.is_dir():
-                shutil.rmtree(target)
-            elif target.exists():
-                target.unlink()
-    out.mkdir(parents=True, exist_ok=True)
-
-
 def _trial(args: argparse.Namespace) -> int:
     scenario = trial_scenario(args.scenario)
     base = resolve_base(args.pose, args.scenario, scenario, args.map)
     if args.participant < 0 or args.repetition < 1:
         raise InvalidSetting("--participant must be ≥ 0 and --repetition ≥ 1")
     out = Path(args.out)
-    _prepare(out, args.overwrite)
-    wall = time.perf_counter()
-    if args.video:
-        with (
-            atomic_path(out / "head_camera.mp4", ".mp4") as video,
-            atomic_path(out / "overview.png", ".png") as overview,
-        ):
+    inputs = [args.scenario, *([args.map] if args.map else [])]
+    with outputs.claimed(
+        [(out, outputs.output_folder("trial"))], overwrite=args.overwrite, inputs=inputs
+    ):
+        wall = time.perf_counter()
+        # the folder is written whole: an interrupted trial leaves no half folder
+        with atomic_path(out) as folder:
+            folder.mkdir()
+            video, overview = (
+                (folder / "head_camera.mp4", folder / "overview.png")
+                if args.video
+                else (None, None)
+            )
             record = run_trial(
                 scenario,
                 base,
                 args.participant,
                 args.repetition,
                 args.seed,
-                out / "bag",
+                folder / "bag",
                 video,
                 overview,
             )
-    else:
-        record = run_trial(
-            scenario, base, args.participant, args.repetition, args.seed, out / "bag"
-        )
-    record["pose"] = args.pose
-    with atomic_path(out / "trial.json", ".json") as tmp:
-        tmp.write_text(json.dumps(record, indent=1, allow_nan=False) + "\n")
+            record["pose"] = args.pose
+            (folder / "trial.json").write_text(json.dumps(record, indent=1, allow_nan=False) + "\n")
+            outputs.write_manifest(folder, "trial")
     wall = time.perf_counter() - wall
     tct = "—" if record["tct_s"] is None else f"{record['tct_s']:.1f} s"
     print(
@@ -143,8 +129,12 @@ def add_trial_command(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--participant", type=int, default=0, help="participant k (default 0)")
     p.add_argument("--repetition", type=int, default=1, help="repetition n ≥ 1 (default 1)")
-    p.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    p.add_argument("--seed", type=natural_int, default=0, help="seed ≥ 0 (default 0)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--video", action="store_true", help="also write the MP4 and overview PNG")
-    p.add_argument("--overwrite", action="store_true", help="replace an earlier trial in --out")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an earlier trial at --out (never other files)",
+    )
     p.set_defaults(func=_trial)
