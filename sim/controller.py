@@ -4,10 +4,30 @@ The slave side of the telemanipulation chain: every control period it solves a Q
 for joint velocities that move the controlled frame (the TCP, or `arm_7_link`)
 toward a goal pose in `base_footprint`, subject to joint position limits, joint
 velocity limits (the URDF's) and self-collision avoidance between the forearm and
-gripper and the base, torso and head. Position is weighted far above orientation,
-so a goal out of reach is approached in position first. It integrates its own
-joint command (like PAL's whole-body controller) and hands it to the position
-servos; the lift is frozen or solved for.
+gripper and the base, torso and head. It integrates its own joint command (like
+PAL's whole-body controller) and hands it to the position servos; the lift is
+frozen or solved for.
+
+Orientation and height before horizontal position. The thesis' chain held the
+commanded orientation: where a goal is out of reach the TCP falls short in position
+and stays level. Two ways to get that from the QP were measured (kinematic model,
+1.5 s toward level goals at 0.41 m from the default posture; `benchmarks/
+bench_fidelity.py` gives the recording-level figures):
+
+- an orientation *constraint* (the frame task's three rotation rows as an equality
+  of the QP): infeasible from the first period whenever the start is more than one
+  period's joint speed away from the commanded orientation, which is always at
+  coupling: daqp found no solution for 5 of 5 goals;
+- a far higher *weight*: with position 1 : orientation 0.05 (the old default) the TCP
+  tilted by 17.6° toward a goal 1.2 m out; with 1 : 10 the tilt was 0.2°, but the
+  arm rose 0.10 m to stretch; weighting the height like the orientation (x, y, z =
+  1, 1, 10 in the goal's frame, which is the base's when the goal is level) held it
+  to 1 mm and the tilt to 0.2° while x/y fell 0.31 m short. Reachable goals are
+  tracked as before (≤ 1 cm, ≤ 2° in 1 s; `tests/test_controller.py`).
+
+The weights are the choice: they never make the QP infeasible. The model keeps the
+head joints, frozen at the angles the robot's head really has (`reset`), so the
+self-collision constraints see the head where the scene points it.
 
 The controller owns a separate MuJoCo model of the robot alone, rooted at
 `base_footprint`, so its world frame is the base frame.
@@ -25,6 +45,7 @@ from scipy.spatial.transform import Rotation
 from itcm.errors import InvalidSetting
 from itcm.robot import (
     ARM_JOINTS,
+    HEAD_JOINTS,
     LIFT_JOINT,
     TCP_FRAME,
     TOOL_FRAME,
@@ -59,8 +80,10 @@ class ControllerSettings:
     Attributes:
         rate_hz: control rate [Hz].
         frame: controlled frame, `gripper_grasp_link` (TCP) or `arm_7_link`.
-        position_cost, orientation_cost: task weights [1/m], [1/rad]; position ≫
-            orientation keeps position first when the goal is out of reach.
+        position_cost: task weights (x, y, z) [1/m] in the goal's frame (the base's
+            axes for a level goal); z ≫ x, y holds the height where x/y fall short.
+        orientation_cost: task weight [1/rad]; ≫ the x/y weight holds the commanded
+            orientation where the goal is out of reach (measured: module docstring).
         posture_cost: weight of a pull toward `posture` in the null space [1/rad].
         lm_damping: Levenberg–Marquardt damping of the frame task.
         use_lift: solve for the lift too (else it is held where it is).
@@ -75,8 +98,8 @@ class ControllerSettings:
 
     rate_hz: float = 50.0
     frame: str = TCP_FRAME
-    position_cost: float = 1.0
-    orientation_cost: float = 0.05
+    position_cost: tuple[float, float, float] = (1.0, 1.0, 10.0)
+    orientation_cost: float = 10.0
     posture_cost: float = 1e-3
     lm_damping: float = 1e-3
     use_lift: bool = False
@@ -105,14 +128,14 @@ class TrackingError:
 
 
 def ik_model(robot: RobotSettings) -> mujoco.MjModel:
-    """The robot alone, base fixed at the origin, lift and arm joints only, gripper on."""
+    """The robot alone, base fixed at the origin, lift, arm and head joints, gripper on."""
     spec = tiago_spec(robot.urdf_path, actuated=False)
     gripper = mujoco.MjSpec.from_file(str(ASSETS / "gripper.xml"))
     spec.body(TOOL_FRAME).add_frame().attach_body(gripper.worldbody.first_body(), "gripper_", "")
     spec.site(TCP_FRAME).pos = [robot.tcp_offset, 0.0, 0.0]
     if WRIST_FRAME not in [s.name for s in spec.sites]:
         spec.body(WRIST_FRAME).add_site().name = WRIST_FRAME
-    keep = {LIFT_JOINT, *ARM_JOINTS}
+    keep = {LIFT_JOINT, *ARM_JOINTS, *HEAD_JOINTS}
     for joint in list(spec.joints):
         if joint.name not in keep:
             spec.delete(joint)
@@ -141,8 +164,11 @@ class WholeBodyController:
         self.model = ik_model(robot or RobotSettings())
         m = self.model
         self.configuration = mink.Configuration(m)
-        self._qadr = {n: int(m.joint(n).qposadr[0]) for n in (LIFT_JOINT, *ARM_JOINTS)}
+        self._qadr = {
+            n: int(m.joint(n).qposadr[0]) for n in (LIFT_JOINT, *ARM_JOINTS, *HEAD_JOINTS)
+        }
         self._arm = np.array([self._qadr[n] for n in ARM_JOINTS])
+        self._head = np.array([self._qadr[n] for n in HEAD_JOINTS])
         self._lift = self._qadr[LIFT_JOINT]
         margin = s.limit_margin + 1e-9
         self._lower = np.full(m.nq, -np.inf)
@@ -153,12 +179,13 @@ class WholeBodyController:
         self.task = mink.FrameTask(
             frame_name=s.frame,
             frame_type="site",
-            position_cost=s.position_cost,
+            position_cost=np.asarray(s.position_cost),
             orientation_cost=s.orientation_cost,
             lm_damping=s.lm_damping,
         )
+        dof = {n: int(m.joint(n).dofadr[0]) for n in (LIFT_JOINT, *HEAD_JOINTS)}
         posture_cost = np.full(m.nv, s.posture_cost)
-        posture_cost[int(m.joint(LIFT_JOINT).dofadr[0])] = 0.0
+        posture_cost[list(dof.values())] = 0.0
         self.posture = mink.PostureTask(m, cost=posture_cost)
         q_posture = np.zeros(m.nq)
         q_posture[self._arm] = s.posture
@@ -174,21 +201,20 @@ class WholeBodyController:
                 collision_detection_distance=s.collision_detection,
             ),
         ]
-        self.constraints = (
-            []
-            if s.use_lift
-            else [mink.DofFreezingTask(m, dof_indices=[int(m.joint(LIFT_JOINT).dofadr[0])])]
-        )
+        frozen = [dof[n] for n in HEAD_JOINTS] + ([] if s.use_lift else [dof[LIFT_JOINT]])
+        self.constraints = [mink.DofFreezingTask(m, dof_indices=frozen)]
 
-    def reset(self, lift: float, q_arm: np.ndarray) -> None:
-        """Start from the measured state: lift [m], arm (7,) [rad].
+    def reset(self, lift: float, q_arm: np.ndarray, head: np.ndarray | None = None) -> None:
+        """Start from the measured state: lift [m], arm (7,) [rad], head (2,) [rad].
 
-        A joint closer to a limit than `limit_margin` starts from the margin's edge
-        (the servo then pulls it in), so the first QP is feasible.
+        The head stays where it is given (default 0, 0) until the next reset. A joint
+        closer to a limit than `limit_margin` starts from the margin's edge (the servo
+        then pulls it in), so the first QP is feasible.
         """
         q = self.configuration.q.copy()
         q[self._lift] = lift
         q[self._arm] = q_arm
+        q[self._head] = np.zeros(2) if head is None else head
         self.configuration.update(np.clip(q, self._lower, self._upper))
 
     @property
@@ -199,6 +225,11 @@ class WholeBodyController:
     @property
     def lift(self) -> float:
         return float(self.configuration.q[self._lift])
+
+    @property
+    def head(self) -> np.ndarray:
+        """Head joints (2,) [rad] of the controller's model (a copy)."""
+        return self.configuration.q[self._head].copy()
 
     def frame_pose(self) -> np.ndarray:
         """`T_base_frame` (4, 4) of the controlled frame at the commanded joints."""

@@ -32,8 +32,11 @@ class MasterSettings:
             160 W × 120 H × 70 D mm.
         yaw_limits: pen yaw range [rad] the gimbal allows.
         rate_hz: sampling rate of the master's own signals [Hz].
-        scale: position scale pen → slave (slave metres per pen metre).
-        slave_origin: goal position [m] in `base_footprint` of the workspace centre.
+        scale: position scale pen → slave (slave metres per pen metre): 13 maps the
+            pen's 70 × 160 mm onto 0.91 × 2.08 m, the level-gripper region at 0.41 m
+            (x −0.125…0.9 m, y ±0.8 m by IK, `benchmarks/reach.py`).
+        slave_origin: goal position [m] in `base_footprint` of the workspace centre:
+            in front of the shoulder (y 0.014 m), both sides of it.
         filter: apply the recording filter (fixed height, roll = pitch = 0).
         filter_height: goal TCP height [m] in `base_footprint` under the filter.
     """
@@ -41,8 +44,8 @@ class MasterSettings:
     workspace: tuple[float, float, float] = (0.070, 0.160, 0.120)
     yaw_limits: tuple[float, float] = (-2.2, 2.2)
     rate_hz: float = 1000.0
-    scale: float = 8.0
-    slave_origin: tuple[float, float, float] = (0.65, -0.25, 0.60)
+    scale: float = 13.0
+    slave_origin: tuple[float, float, float] = (0.42, 0.0, 0.60)
     filter: bool = True
     filter_height: float = 0.41
 

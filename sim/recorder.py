@@ -1,10 +1,12 @@
 """Record a workspace sweep through the whole telemanipulation chain into ROS 2 bags.
 
-Pen (1 kHz) → static scaled mapping (+ recording filter) → whole-body controller
-(50 Hz) → position servos → MuJoCo physics (500 Hz) → `/joint_states` (50 Hz, all
-robot joints, sim-time stamps) and the pen's own stream on `/master/pose`. A long
-sweep is cut into time shards, each an independent process with its own bag, all
-slices of one seeded schedule; the builder reads the shards as one recording.
+Operator (reacting to the tracking error it sees) → pen (1 kHz) → static scaled
+mapping (+ recording filter) → whole-body controller (50 Hz) → position servos →
+MuJoCo physics (500 Hz) → `/joint_states` (50 Hz, all robot joints, sim-time
+stamps) and the pen's own stream on `/master/pose`. A long sweep is cut into
+shards, each an independent process with its own bag (time slices of one schedule,
+or one operator session each: `sim/sweep.py`); the builder reads the shards as one
+recording.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from tqdm import tqdm
 
 from itcm.bags import BagWriter
 from itcm.errors import InvalidSetting
+from itcm.robot import TiagoKinematics
 from sim.controller import ControllerSettings
 from sim.master import MasterDevice, MasterSettings
 from sim.physics import ROBOT_JOINTS, Physics
@@ -117,18 +120,19 @@ def record_shard(
     device = MasterDevice(record.master)
     sweep = Sweep(record.master, record.sweep, record.duration)
     start, end = shard_window(record, index)
+    operator = sweep.session(start, index, record.shards)
     dt = slave.controller.dt
     js_every = round(record.controller.rate_hz / record.joint_state_hz)
     per_period = max(1, round(record.master.rate_hz * dt))
     periods = round((end - start) / dt)
-    chunk = max(1, round(record.controller.rate_hz))  # pen evaluated one second at a time
+    chunk = max(1, round(record.controller.rate_hz * record.sweep.reaction))  # operator's period
     n_js = n_master = 0
-    hold = physics.in_base(physics.tcp_pose())  # the slave's goal until first coupled
+    hold = slave.controller.frame_pose()  # the controlled frame's goal until first coupled
     with BagWriter(path, ROBOT_JOINTS) as bag:
         for first in range(0, periods, chunk):
             count = min(chunk, periods - first)
             t = start + (first + np.arange(count * per_period) / per_period) * dt
-            pen = sweep.pen(t)
+            pen = operator.pen(t, slave.controller.error(hold).position)
             at_control = pen.at(slice(None, None, per_period))
             goals = device.goals(at_control, hold)
             hold = goals[-1]
@@ -168,6 +172,11 @@ def record(
     Shard bags of an earlier recording at `out` that this one would not overwrite
     are removed first, so the folder never mixes two recordings.
     """
+    lo, hi = TiagoKinematics(scene.robot).lift_limits
+    if not lo <= settings.lift <= hi:
+        raise InvalidSetting(
+            f"record lift {settings.lift} m is outside the lift's range [{lo}, {hi}] m"
+        )
     paths = shard_paths(Path(out), settings.shards)
     if settings.shards > 1 and Path(out).is_dir():
         for stale in set(Path(out).glob("shard_*")) - set(paths):

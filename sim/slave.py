@@ -11,7 +11,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting
-from itcm.robot import LIFT_JOINT
+from itcm.robot import HEAD_JOINTS, LIFT_JOINT
 from sim.controller import ControllerSettings, WholeBodyController
 from sim.physics import Physics
 
@@ -36,9 +36,10 @@ class Slave:
         self.reset()
 
     def reset(self) -> None:
-        """Start the controller from the robot's measured lift and arm."""
+        """Start the controller from the robot's measured lift, arm and head."""
         lift = float(self.physics.joint_positions((LIFT_JOINT,))[0])
-        self.controller.reset(lift, self.physics.arm_positions())
+        head = self.physics.joint_positions(HEAD_JOINTS)
+        self.controller.reset(lift, self.physics.arm_positions(), head)
 
     def step(self, T_base_goal: np.ndarray) -> None:
         """One control period toward `T_base_goal` (4, 4) of the controlled frame."""

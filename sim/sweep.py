@@ -1,18 +1,35 @@
 """Scripted sweeps of the pen's workspace: what an operator does while recording.
 
-A sweep is a function of time `pen(t) -> PenSamples`, defined over the whole
-recording so that shards (time slices run in separate processes) see one
-continuous schedule. Two strategies:
+A recording runs one `Session` per shard (a time slice run in its own process):
+`session.pen(t, error)` gives the pen signals for the next reaction period, from
+the tracking error the operator sees. Three strategies:
 
-- `raster`: boustrophedon lines across the workspace width, the line spacing one
+- `edge` (the default): the thesis' operator. The master holds roll, pitch and
+  height (the filter); the operator moves the pen along lines across the device's
+  width, one `line_spacing` apart, both sides of the shoulder, while swinging the
+  yaw back and forth, and feels for the workspace edge: when the tracking error
+  exceeds `feel_error` the yaw swing turns back first; if the error is still there
+  `settle` seconds later it is the position that is out of reach and the pen backs
+  off along the line until the lag clears. A line is done at its far end (felt, or
+  the device's limit); the pen then steps to the next line; where a step or a whole
+  line lags, or at the device's depth limit, a new pass starts back the other way,
+  between the earlier lines (golden-ratio offsets).
+  Shards are sessions: shard j of J starts at line j/J of pass j, yaw phase from the
+  seed, so the same scenario, seed and shard count give the same recording.
+
+- `raster`: open loop, boustrophedon lines across the workspace width, the line spacing one
   map cell in slave metres; the yaw swings sinusoidally through its range while
   the pen moves, slow enough that every cell along a line sees every yaw bin.
   Later passes shift the lines by a fraction of the spacing (golden ratio) so
   repeated passes fill between earlier ones; without the recording filter the
   passes also step through heights.
-- `random`: random waypoints (seeded) in the workspace and the yaw range, reached
+- `random`: open loop, random waypoints (seeded) in the workspace and the yaw range, reached
   with minimum-jerk profiles at random speeds, with short dwells: an operator
   exploring freely.
+
+The open-loop strategies are functions of time `pen(t)` over the whole recording,
+so their shards are time slices of one schedule. Every session starts with the
+clutch open for `grab` seconds (the operator takes the pen).
 """
 
 from __future__ import annotations
@@ -34,26 +51,43 @@ class SweepSettings:
     """Sweep strategy and pace, in slave units (metres at the TCP) where named so.
 
     Attributes:
-        strategy: "raster" or "random".
-        line_spacing: raster line spacing at the slave [m] (one map cell).
+        strategy: "edge", "raster" or "random".
+        line_spacing: line spacing at the slave [m] (half a map cell for `edge`, so a
+            2.5 cm grid sees a line through every row; one cell for `raster`).
         speed: pen speed mapped to the slave [m/s].
         yaw_period: period of the raster's yaw swing [s].
         yaw_span: fraction of the pen's yaw range swept (0–1].
         dwell: random sweep's pause at each waypoint [s].
         seed: random seed of the random sweep (and the raster's pass offsets).
+        yaw_rate: `edge`'s yaw swing speed [rad/s] (our guess: a slow wrist turn).
+        feel_error: `edge`'s tracking error [m] at which the operator sees the arm
+            lag and backs off (our guess: a clear lag on the camera, 3 cm).
+        settle: `edge`'s wait [s] after turning the yaw back before judging that the
+            position is out of reach (a reaction time plus the yaw's way back).
+        reaction: [s] how often the operator acts on what it sees (OPERATOR-MODELS.md:
+            corrections start 120–200 ms after an error is seen).
+        grab: [s] clutch open at the start of a session.
     """
 
-    strategy: Literal["raster", "random"] = "raster"
-    line_spacing: float = 0.05
+    strategy: Literal["edge", "raster", "random"] = "edge"
+    line_spacing: float = 0.025
     speed: float = 0.03
     yaw_period: float = 3.0
     yaw_span: float = 1.0
     dwell: float = 0.3
     seed: int = 0
+    yaw_rate: float = 1.0
+    feel_error: float = 0.03
+    settle: float = 0.6
+    reaction: float = 0.2
+    grab: float = 0.5
 
     def __post_init__(self) -> None:
-        if self.line_spacing <= 0 or self.speed <= 0 or self.yaw_period <= 0:
-            raise InvalidSetting(f"sweep spacing, speed and yaw period must be > 0: {self}")
+        positive = (self.line_spacing, self.speed, self.yaw_period, self.yaw_rate)
+        if min(positive) <= 0 or self.feel_error <= 0 or self.reaction <= 0:
+            raise InvalidSetting(f"sweep spacing, speeds, periods and errors must be > 0: {self}")
+        if self.grab < 0 or self.settle < 0:
+            raise InvalidSetting(f"sweep grab and settle must be ≥ 0 s: {self}")
         if not 0 < self.yaw_span <= 1:
             raise InvalidSetting(f"sweep yaw_span must be in (0, 1], got {self.yaw_span}")
 
@@ -74,9 +108,15 @@ class Sweep:
         rng = np.random.default_rng(settings.seed)
         if settings.strategy == "raster":
             self._knots_t, self._knots_p = self._raster_path(rng)
-        else:
+        elif settings.strategy == "random":
             self._knots_t, self._knots_p, self._yaw_knots = self._random_path(rng)
         self._yaw_phase = rng.uniform(0, 2 * math.pi)
+
+    def session(self, start: float, index: int = 0, count: int = 1) -> Session:
+        """The operator of shard `index` of `count`, starting at `start` [s]."""
+        if self.settings.strategy == "edge":
+            return EdgeOperator(self, start, index, count)
+        return OpenLoop(self, start)
 
     # -- paths ---------------------------------------------------------------
     def _raster_path(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -134,8 +174,10 @@ class Sweep:
 
     # -- evaluation ----------------------------------------------------------
     def pen(self, t: np.ndarray) -> PenSamples:
-        """Pen signals at times t (N,) [s]; coupled throughout, gripper open."""
+        """Open-loop pen signals at times t (N,) [s]; coupled throughout, gripper open."""
         t = np.asarray(t, float)
+        if self.settings.strategy == "edge":
+            raise InvalidSetting("the edge sweep reacts to the tracking error: use session()")
         if self.settings.strategy == "raster":
             position = np.stack(
                 [np.interp(t, self._knots_t, self._knots_p[:, i]) for i in range(3)], axis=1
@@ -160,3 +202,164 @@ class Sweep:
         p = self._knots_p[i] + blend[:, None] * (self._knots_p[i + 1] - self._knots_p[i])
         yaw = self._yaw_knots[i] + blend * (self._yaw_knots[i + 1] - self._yaw_knots[i])
         return p, yaw
+
+
+class Session:
+    """One shard's operator: pen signals for the next reaction period."""
+
+    def __init__(self, sweep: Sweep, start: float) -> None:
+        self.sweep, self.start = sweep, float(start)
+
+    def pen(self, t: np.ndarray, error: float) -> PenSamples:
+        """Pen signals at times t (N,) [s], the next reaction period, given the
+        position tracking `error` [m] the operator sees at t[0]; the clutch is open
+        for the first `grab` seconds of the session."""
+        samples = self._pen(np.asarray(t, float), float(error))
+        coupled = samples.t >= self.start + self.sweep.settings.grab
+        return PenSamples(samples.t, samples.position, samples.rpy, coupled, samples.gripper)
+
+    def _pen(self, t: np.ndarray, error: float) -> PenSamples:
+        raise NotImplementedError
+
+
+class OpenLoop(Session):
+    """A raster or random sweep: the schedule, blind to the error."""
+
+    def _pen(self, t: np.ndarray, error: float) -> PenSamples:
+        return self.sweep.pen(t)
+
+
+class EdgeOperator(Session):
+    """The `edge` strategy (module docstring), in pen coordinates of the master frame.
+
+    The state (pen x, y, yaw and their directions, the line, the pass) advances in
+    steps of `_DT` and is interpolated to the requested times.
+    """
+
+    _DT = 0.01  # [s] state step; the pen at 1 kHz is interpolated between steps
+
+    def __init__(self, sweep: Sweep, start: float, index: int, count: int) -> None:
+        super().__init__(sweep, start)
+        m, s = sweep.master, sweep.settings
+        self._h = m.half_workspace
+        self._spacing = s.line_spacing / m.scale
+        self._speed = s.speed / m.scale
+        self._yaw_lo, self._yaw_hi = sweep._yaw_range()
+        rng = np.random.default_rng([s.seed, index])
+        self._pass = index
+        lines = self._lines(self._pass)
+        self._line = min(len(lines) - 1, int(index / max(count, 1) * len(lines)))
+        self._x, self._y = float(lines[self._line]), 0.0
+        self._x_to = self._x
+        self._yaw = float(rng.uniform(self._yaw_lo, self._yaw_hi))
+        self._dir_yaw = float(rng.choice([-1.0, 1.0]))
+        self._dir_y, self._dir_x = 1.0, 1.0
+        self._ends = 0
+        self._judge_at: float | None = None
+        self._backing_since: float | None = None
+        self._t = self.start
+        self._previous = (self._t, self._x, self._y, self._yaw)
+
+    def _lines(self, k: int) -> np.ndarray:
+        """Pen x [m] of pass k's lines: one spacing apart, offset by golden ratios."""
+        h, sp = self._h[0], self._spacing
+        first = -h + (k * _GOLDEN) % 1.0 * sp
+        return first + sp * np.arange(max(1, math.floor((h - first) / sp) + 1))
+
+    def _feel(self, t: float, error: float) -> None:
+        """The operator's reaction to the error seen at t [s].
+
+        First sight of a lag turns the yaw swing back; a lag still there `settle`
+        later turns the line back (or, while stepping between lines, the pass), and
+        the operator then backs off until the lag clears. A lag that outlasts the
+        way back means the whole line is out of reach: the pass turns back.
+        """
+        s = self.sweep.settings
+        if t < self.start + s.grab or error <= s.feel_error:
+            self._judge_at = self._backing_since = None
+            return
+        if self._backing_since is not None:
+            way_back = 2 * s.settle + (s.feel_error + s.speed * s.settle) / s.speed
+            if t - self._backing_since > way_back:
+                self._turn_pass()
+                self._backing_since = t
+            return
+        if self._judge_at is None:
+            self._dir_yaw = -self._dir_yaw
+            self._judge_at = t + s.settle
+        elif t >= self._judge_at - 1e-9:  # periods' float sums
+            if self._x == self._x_to:
+                self._turn_line()
+            else:
+                self._turn_pass()
+            self._judge_at = None
+            self._backing_since = t
+
+    def _turn_line(self) -> None:
+        """Back along the line; after its second end, on to the next line."""
+        self._dir_y = -self._dir_y
+        self._ends += 1
+        if self._ends >= 2:
+            self._ends = 1  # the next line starts at this end
+            lines = self._lines(self._pass)
+            nxt = self._line + int(self._dir_x)
+            if not 0 <= nxt < len(lines):
+                self._pass += 1
+                self._dir_x = -self._dir_x
+                lines = self._lines(self._pass)
+                nxt = len(lines) - 1 if self._dir_x < 0 else 0
+            self._line = nxt
+            self._x_to = float(lines[nxt])
+
+    def _turn_pass(self) -> None:
+        """The depth edge: a new pass toward the device's centre, from the nearest line."""
+        self._dir_x = -math.copysign(1.0, self._x) if self._x else -self._dir_x
+        self._pass += 1
+        self._ends = 0
+        lines = self._lines(self._pass)
+        ahead = np.flatnonzero((lines - self._x) * self._dir_x > 0)
+        nxt = (
+            int(ahead[0] if self._dir_x > 0 else ahead[-1])
+            if len(ahead)
+            else int(np.argmin(np.abs(lines - self._x)))
+        )
+        self._line = nxt
+        self._x_to = float(lines[nxt])
+
+    def _advance(self) -> None:
+        """One state step of `_DT`."""
+        dt, h = self._DT, self._h
+        if self._x != self._x_to:
+            dx = self._x_to - self._x
+            self._x = (
+                self._x_to
+                if abs(dx) <= self._speed * dt
+                else self._x + math.copysign(self._speed * dt, dx)
+            )
+        else:
+            self._y += self._dir_y * self._speed * dt
+            if abs(self._y) >= h[1]:
+                self._y = math.copysign(h[1], self._y)
+                self._turn_line()
+        self._yaw += self._dir_yaw * self.sweep.settings.yaw_rate * dt
+        if not self._yaw_lo <= self._yaw <= self._yaw_hi:
+            self._yaw = min(max(self._yaw, self._yaw_lo), self._yaw_hi)
+            self._dir_yaw = -self._dir_yaw
+        self._t += dt
+
+    def _pen(self, t: np.ndarray, error: float) -> PenSamples:
+        if len(t):
+            self._feel(float(t[0]), error)
+        knots = [self._previous, (self._t, self._x, self._y, self._yaw)]
+        while len(t) and self._t < t[-1]:
+            self._advance()
+            knots.append((self._t, self._x, self._y, self._yaw))
+        self._previous = knots[-2]
+        k = np.array(knots[1:] if knots[0][0] >= knots[1][0] else knots)
+        position = np.zeros((len(t), 3))
+        position[:, 0] = np.interp(t, k[:, 0], k[:, 1])
+        position[:, 1] = np.interp(t, k[:, 0], k[:, 2])
+        rpy = np.zeros((len(t), 3))
+        rpy[:, 2] = np.interp(t, k[:, 0], k[:, 3])
+        ones = np.ones(len(t), bool)
+        return PenSamples(t=t, position=position, rpy=rpy, coupled=ones, gripper=~ones)

@@ -1,22 +1,22 @@
-"""Whole-body controller: tracking in the physics, position before orientation."""
+"""Whole-body controller: level goals tracked in the physics; out of reach, the TCP
+stays level and at height while the position falls short; the head is where it is."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting
-from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME
-from sim.controller import ControllerSettings
+from itcm.grid import matrix_from_rpy
+from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT
+from sim.controller import ControllerSettings, WholeBodyController
 from sim.physics import Physics
 from sim.scene import SceneSettings
 from sim.slave import Slave
 
 FREE_SPACE = SceneSettings(furniture=False, base_pose=(0.0, 0.0, 0.0))
 LIFT = FREE_SPACE.lift
+HEIGHT = 0.41  # the recording filter's TCP height [m]
 
 
 @pytest.fixture(scope="module")
@@ -26,46 +26,98 @@ def physics():
     p.close()
 
 
-def _reachable_goals(kin, rng, n):
-    """Goals made by FK of in-limit configurations in front of the robot, each paired
-    with a start configuration 0.25 rad away (an operator's step)."""
-    pairs = []
-    while len(pairs) < n:
-        q = rng.uniform(kin.arm_lower + 0.3, kin.arm_upper - 0.3)
-        T = kin.fk(TCP_FRAME, q, LIFT)
-        if T[0, 3] > 0.45 and 0.3 < T[2, 3] < 1.0 and T[1, 3] < 0.1:
-            start = np.clip(q + rng.uniform(-0.25, 0.25, 7), kin.arm_lower, kin.arm_upper)
-            pairs.append((start, T))
-    return pairs
+def _level_goals(xyyaw: np.ndarray) -> np.ndarray:
+    """Level goals (N, 4, 4) at the filter height from (N, 3) x [m], y [m], yaw [rad]."""
+    T = np.tile(np.eye(4), (len(xyyaw), 1, 1))
+    T[:, :3, :3] = matrix_from_rpy(np.column_stack([np.zeros((len(xyyaw), 2)), xyyaw[:, 2]]))
+    T[:, :2, 3] = xyyaw[:, :2]
+    T[:, 2, 3] = HEIGHT
+    return T
 
 
-def test_reachable_goals_tracked_within_1cm_2deg_in_1s(physics, kin, rng):
-    worst = (0.0, 0.0)
-    for start, T_goal in _reachable_goals(kin, rng, 6):
+def _tilt(T: np.ndarray) -> float:
+    """Angle [rad] between the frame's z axis and the base's."""
+    return float(np.arccos(np.clip(T[2, 2], -1.0, 1.0)))
+
+
+def _reachable_level_goals(rng, n):
+    """Random level goals in front of the robot that the controller's own model reaches
+    from its posture (run to convergence: ≤ 1 mm, ≤ 0.1°), each with the joints that
+    reach it."""
+    controller = WholeBodyController()
+    found = []
+    while len(found) < n:
+        (T,) = _level_goals(rng.uniform([0.3, -0.6, -1.2], [0.9, 0.6, 1.2], (1, 3)))
+        controller.reset(LIFT, np.array(controller.settings.posture))
+        for _ in range(200):
+            controller.step(T)
+        e = controller.error(T)
+        if e.position < 1e-3 and e.orientation < np.radians(0.1):
+            found.append((controller.q_arm, T))
+    return found
+
+
+def test_reachable_level_goals_tracked_within_1cm_2deg_in_1s(physics, kin, rng):
+    worst = np.zeros(2)
+    for q_goal, T_goal in _reachable_level_goals(rng, 20):
+        start = np.clip(q_goal + rng.uniform(-0.2, 0.2, 7), kin.arm_lower, kin.arm_upper)
         physics.set_joints({LIFT_JOINT: LIFT} | dict(zip(ARM_JOINTS, start, strict=True)))
         physics.forward()
-        pos, ang = Slave(physics).hold(T_goal, 1.0)
-        worst = (max(worst[0], pos), max(worst[1], ang))
-    assert worst[0] < 0.01, worst
-    assert worst[1] < np.radians(2.0), worst
+        slave = Slave(physics)
+        position, _ = slave.hold(T_goal, 1.0)
+        tilt = _tilt(physics.in_base(physics.tcp_pose()))
+        worst = np.maximum(worst, [position, tilt])
+    assert worst[0] <= 0.01, worst
+    assert worst[1] <= np.radians(2.0), worst
 
 
-def test_unreachable_goal_keeps_position_before_orientation(physics, kin):
-    T_goal = np.eye(4)
-    T_goal[:3, :3] = Rotation.from_euler("y", -np.pi / 2).as_matrix()  # pointing up
-    T_goal[:3, 3] = [1.3, -0.2, 0.6]  # beyond the arm's reach
-    errors = {}
-    for name, (wp, wo) in {"position_first": (1.0, 0.05), "orientation_first": (0.01, 1.0)}.items():
-        physics.reset()
-        settings = dataclasses.replace(ControllerSettings(), position_cost=wp, orientation_cost=wo)
-        errors[name] = Slave(physics, settings).hold(T_goal, 4.0)
-    assert errors["position_first"][0] < errors["orientation_first"][0] - 0.02, errors
-    assert errors["orientation_first"][1] < errors["position_first"][1], errors
+def test_out_of_reach_the_position_falls_short_and_the_tcp_stays_level(physics, kin, rng):
+    """From a reached level pose, the goal pushed 0.5 m further from the shoulder."""
+    shoulder = kin.shoulder_position(LIFT)
+    for q_goal, T_reached in _reachable_level_goals(rng, 5):
+        out = T_reached[:3, 3] - shoulder
+        out[2] = 0.0
+        T_goal = T_reached.copy()
+        T_goal[:3, 3] += 0.5 * out / np.linalg.norm(out)
+        physics.set_joints({LIFT_JOINT: LIFT} | dict(zip(ARM_JOINTS, q_goal, strict=True)))
+        physics.forward()
+        slave = Slave(physics)
+        position, _ = slave.hold(T_goal, 2.0)
+        T = physics.in_base(physics.tcp_pose())
+        where = (T_goal[:3, 3], T[:3, 3], np.degrees(_tilt(T)))
+        assert position > 0.1, where
+        assert _tilt(T) <= np.radians(3.0), where
+        assert abs(T[2, 3] - HEIGHT) <= 0.01, where
+
+
+def test_the_old_weights_tilt_the_tcp_out_of_reach(physics):
+    """The measured reason for the weights: position 1 : orientation 0.05 gives way."""
+    (T_goal,) = _level_goals(np.array([[1.3, -0.2, 0.0]]))
+    physics.reset()
+    Slave(physics).hold(_level_goals(np.array([[0.7, -0.2, 0.0]]))[0], 2.0)
+    old = ControllerSettings(position_cost=(1.0, 1.0, 1.0), orientation_cost=0.05)
+    Slave(physics, old).hold(T_goal, 2.0)
+    assert _tilt(physics.in_base(physics.tcp_pose())) > np.radians(10.0)
+
+
+def test_the_controller_sees_the_head_where_the_scene_points_it(physics):
+    physics.reset()
+    head = np.array([0.6, -0.5])  # turned right and down, as at a task on the right
+    physics.set_joints(dict(zip(HEAD_JOINTS, head, strict=True)))
+    physics.forward()
+    slave = Slave(physics)
+    np.testing.assert_allclose(slave.controller.head, head, atol=1e-12)
+    model, data = slave.controller.model, slave.controller.configuration.data
+    for body in ("head_2_link", "xtion_rgb_optical_frame"):
+        T = np.eye(4)
+        T[:3, :3] = data.xmat[model.body(body).id].reshape(3, 3)
+        T[:3, 3] = data.xpos[model.body(body).id]
+        np.testing.assert_allclose(T, physics.in_base(physics.body_pose(body)), atol=1e-9)
 
 
 def test_lift_frozen_unless_solved_for(physics):
     T_goal = np.eye(4)
-    T_goal[:3, 3] = [0.6, -0.3, 1.05]  # high: the lift helps
+    T_goal[:3, 3] = [0.6, -0.3, 1.0]  # high: the lift helps
     heights = {}
     for use_lift in (False, True):
         physics.reset()

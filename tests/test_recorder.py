@@ -8,9 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from itcm.errors import InvalidSetting
 from itcm.recording import load_recording
 from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME
-from sim.controller import BODY_GEOMS, FOREARM_GEOMS, ik_model
+from sim.commands.record import record_settings
+from sim.controller import BODY_GEOMS, FOREARM_GEOMS, ControllerSettings, ik_model
 from sim.master import MasterSettings
 from sim.physics import ROBOT_JOINTS
 from sim.recorder import RecordSettings, record, record_shard, shard_paths
@@ -108,7 +110,7 @@ def test_interrupted_recording_leaves_a_readable_bag(tmp_path):
     settings = RecordSettings(minutes=1.0)
     path = tmp_path / "cut"
     with pytest.raises(KeyboardInterrupt):
-        record_shard(SCENE, settings, 0, path, _StopAfter(2.0))
+        record_shard(SCENE, settings, 0, path, _StopAfter(1.9))  # reports every 0.2 s
     rec = load_recording([path])
     assert len(rec) == 2 * 50
     assert [p.name for p in tmp_path.iterdir()] == ["cut"]
@@ -134,3 +136,23 @@ def test_master_stream_is_logged_at_its_rate(tmp_path):
     (result,) = record(SCENE, settings, tmp_path / "m", show_progress=False)
     assert result.master_samples == round(1.2 * 1000)
     assert result.joint_states == round(1.2 * 50)
+
+
+def test_record_lift_is_the_recorded_lift(tmp_path):
+    settings = record_settings(None, minutes=0.02, lift=0.12, master_log=False)
+    record(SCENE, settings, tmp_path / "l", show_progress=False)
+    np.testing.assert_allclose(load_recording([tmp_path / "l"]).lift(), 0.12, atol=2e-3)
+    with pytest.raises(InvalidSetting, match="lift"):
+        record(SCENE, dataclasses.replace(settings, lift=0.5), tmp_path / "x", show_progress=False)
+
+
+def test_uncoupled_start_holds_the_controlled_frame(tmp_path, kin):
+    """Before the clutch is first pressed the slave holds where it is, whichever frame
+    it tracks (the goal was the TCP's pose even for `arm_7_link`)."""
+    wrist = ControllerSettings(frame="arm_7_link")
+    settings = RecordSettings(minutes=0.01, master_log=False, controller=wrist)
+    settings = dataclasses.replace(settings, sweep=dataclasses.replace(settings.sweep, grab=0.6))
+    record(SCENE, settings, tmp_path / "w", show_progress=False)
+    rec = load_recording([tmp_path / "w"])
+    p = kin.fk("arm_7_link", rec.arm()[:25], rec.lift()[:25])[:, :3, 3]
+    assert np.linalg.norm(p - p[0], axis=1).max() < 0.005

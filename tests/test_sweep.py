@@ -1,66 +1,171 @@
-"""Scripted sweeps: inside the pen's reach, seeded, and one schedule for every shard."""
+"""Sweeps: inside the pen's reach, seeded; the edge operator backs off where the arm
+lags, turns the yaw before the line, and its shards are deterministic sessions."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
 
 from itcm.errors import InvalidSetting
-from sim.master import MasterSettings
+from sim.master import MasterDevice, MasterSettings
 from sim.sweep import Sweep, SweepSettings
 
 MASTER = MasterSettings()
+RASTER_MASTER = MasterSettings(scale=8.0)  # 1.28 m lines
+RASTER = SweepSettings(strategy="raster", line_spacing=0.05)
+
+
+def _run(session, seconds, error_of, period=0.2, rate=1000.0):
+    """Drive a session in closed loop: `error_of(goals)` gives the error seen at
+    the start of each period from the goals of the period before."""
+    device = MasterDevice(MASTER)
+    pens, error = [], 0.0
+    for start in np.arange(session.start, session.start + seconds, period):
+        t = start + np.arange(round(period * rate)) / rate
+        pen = session.pen(t, error)
+        pens.append(pen)
+        error = error_of(device.goal(pen.position, pen.rpy), pen)
+    cat = {f: np.concatenate([getattr(p, f) for p in pens]) for f in ("t", "position", "rpy")}
+    coupled = np.concatenate([p.coupled for p in pens])
+    goals = device.goal(cat["position"], cat["rpy"])
+    return cat, coupled, goals
+
+
+def test_edge_operator_in_free_reach_sweeps_lines_across_the_device():
+    s = SweepSettings()
+    session = Sweep(MASTER, s, 600.0).session(0.0)
+    pen, coupled, goals = _run(session, 150.0, lambda g, p: 0.0)
+    h = MASTER.half_workspace
+    assert np.all(np.abs(pen["position"]) <= h + 1e-12)
+    np.testing.assert_array_equal(pen["position"][:, 2], 0.0)
+    assert not coupled[pen["t"] < s.grab].any() and coupled[pen["t"] >= s.grab].all()
+    speed = np.linalg.norm(np.diff(goals[:, :2, 3], axis=0), axis=1) / 1e-3
+    assert np.percentile(speed, 99) == pytest.approx(s.speed, rel=1e-3)  # slave m/s
+    assert np.ptp(goals[:, 1, 3]) == pytest.approx(2 * h[1] * MASTER.scale)  # whole lines
+    x, held = np.unique(np.round(goals[:, 0, 3], 9), return_counts=True)
+    lines = x[held > 3000]  # held for over 3 s: a line, not the step between two
+    np.testing.assert_allclose(np.diff(lines), s.line_spacing, atol=1e-9)
+    yaw = pen["rpy"][:, 2]
+    assert np.ptp(yaw) > 0.95 * (MASTER.yaw_limits[1] - MASTER.yaw_limits[0])
+    rate = np.abs(np.diff(yaw)) / 1e-3
+    assert np.percentile(rate, 99) == pytest.approx(s.yaw_rate, rel=1e-3)
+
+
+def test_edge_operator_backs_off_where_the_arm_lags():
+    """A disc of reach: beyond it the slave falls short by the distance to it."""
+    s = SweepSettings()
+    centre, radius = np.array([0.45, 0.0]), 0.35
+
+    def error_of(goals, pen):
+        return float(max(0.0, np.linalg.norm(goals[-1, :2, 3] - centre) - radius))
+
+    session = Sweep(MASTER, s, 900.0).session(0.0, 1, 2)  # starts on the middle line
+    _, _, goals = _run(session, 900.0, error_of, rate=50.0)
+    beyond = np.linalg.norm(goals[:, :2, 3] - centre, axis=1) - radius
+    # The operator sees the error a reaction period late and turns the line back
+    # `settle` later: the pen overshoots by at most that much travel, and by one
+    # step to the next line where the line's end is felt.
+    overshoot = s.feel_error + s.speed * (s.settle + 2 * s.reaction) + s.line_spacing
+    assert beyond.max() <= overshoot, beyond.max()
+    # It still explores the disc: most 5 cm cells inside it are visited.
+    cells = {tuple(c) for c in np.floor(goals[:, :2, 3] / 0.05).astype(int)}
+    g = np.arange(-0.5, 1.0, 0.05) + 0.025
+    inside = [
+        (x, y) for x in g for y in g if np.hypot(x - centre[0], y - centre[1]) < radius - 0.05
+    ]
+    visited = np.mean([tuple(np.floor(np.array(c) / 0.05).astype(int)) in cells for c in inside])
+    assert visited > 0.8, visited
+
+
+def test_edge_operator_turns_the_yaw_back_before_the_line():
+    """Yaw beyond 0.5 rad is out of reach everywhere: the swing turns, the lines don't."""
+    s = SweepSettings()
+
+    def error_of(goals, pen):
+        return 0.1 if pen.rpy[-1, 2] > 0.5 else 0.0
+
+    session = Sweep(MASTER, s, 300.0).session(0.0)
+    pen, _, goals = _run(session, 300.0, error_of, rate=100.0)
+    yaw = pen["rpy"][:, 2]
+    yaw = yaw[np.argmax(yaw <= 0.5) :]  # from the first time it is in reach
+    assert yaw.max() <= 0.5 + s.yaw_rate * 2 * s.reaction + 1e-9
+    assert yaw.min() < MASTER.yaw_limits[0] + 0.1
+    assert np.ptp(goals[:, 1, 3]) == pytest.approx(2 * MASTER.half_workspace[1] * MASTER.scale)
+
+
+def test_edge_sessions_are_seeded_and_shards_start_on_their_own_lines():
+    sweep = Sweep(MASTER, SweepSettings(seed=4), 600.0)
+    t = np.arange(0.0, 0.2, 1e-3)
+    a, b = sweep.session(100.0, 1, 4), sweep.session(100.0, 1, 4)
+    np.testing.assert_array_equal(a.pen(t + 100, 0.0).position, b.pen(t + 100, 0.0).position)
+    first_x = [sweep.session(0.0, j, 4).pen(t, 0.0).position[0, 0] for j in range(4)]
+    assert np.all(np.diff(first_x) > 0.2 * MASTER.workspace[0])  # spread over the depth
+    other = Sweep(MASTER, SweepSettings(seed=5), 600.0).session(100.0, 1, 4)
+    assert a.pen(t + 100.2, 0.0).rpy[0, 2] != other.pen(t + 100, 0.0).rpy[0, 2]
+
+
+def test_edge_sweep_has_no_open_loop_schedule():
+    with pytest.raises(InvalidSetting, match="session"):
+        Sweep(MASTER, SweepSettings(), 10.0).pen(np.zeros(3))
 
 
 @pytest.mark.parametrize("strategy", ["raster", "random"])
-def test_sweeps_stay_in_the_workspace_and_yaw_range(strategy):
-    sweep = Sweep(MASTER, SweepSettings(strategy=strategy, seed=3), 300.0)
+def test_open_loop_sweeps_stay_in_the_workspace_and_yaw_range(strategy):
+    sweep = Sweep(RASTER_MASTER, SweepSettings(strategy=strategy, seed=3), 300.0)
     pen = sweep.pen(np.arange(0.0, 300.0, 0.05))
-    h = MASTER.half_workspace
+    h = RASTER_MASTER.half_workspace
     assert np.all(np.abs(pen.position) <= h + 1e-12)
-    assert np.all(pen.rpy[:, 2] >= MASTER.yaw_limits[0])
-    assert np.all(pen.rpy[:, 2] <= MASTER.yaw_limits[1])
+    assert np.all(pen.rpy[:, 2] >= RASTER_MASTER.yaw_limits[0])
+    assert np.all(pen.rpy[:, 2] <= RASTER_MASTER.yaw_limits[1])
     np.testing.assert_array_equal(pen.position[:, 2], 0.0)  # the filter: one plane
     assert pen.coupled.all() and not pen.gripper.any()
 
 
 def test_raster_speed_spacing_and_yaw_swing():
-    s = SweepSettings(speed=0.03, line_spacing=0.05, yaw_period=3.0)
-    sweep = Sweep(MASTER, s, 400.0)
+    s = dataclasses.replace(RASTER, speed=0.03, yaw_period=3.0)
+    sweep = Sweep(RASTER_MASTER, s, 400.0)
     t = np.arange(0.0, 400.0, 0.001)
     pen = sweep.pen(t)
-    speed = np.linalg.norm(np.diff(pen.position, axis=0), axis=1) / 0.001 * MASTER.scale
+    speed = np.linalg.norm(np.diff(pen.position, axis=0), axis=1) / 0.001 * RASTER_MASTER.scale
     assert np.percentile(speed, 99) == pytest.approx(0.03, rel=1e-6)  # slave m/s
     # A full line across the width, lines one slave cell apart.
-    assert np.ptp(pen.position[:, 1]) == pytest.approx(2 * MASTER.half_workspace[1])
+    assert np.ptp(pen.position[:, 1]) == pytest.approx(2 * RASTER_MASTER.half_workspace[1])
     d = np.diff(pen.position, axis=0)
     along_y = (d[:, 0] == 0) & (d[:, 1] != 0)
-    lines = np.unique(np.round(pen.position[1:][along_y, 0] * MASTER.scale, 9))
+    lines = np.unique(np.round(pen.position[1:][along_y, 0] * RASTER_MASTER.scale, 9))
     assert len(lines) >= 8  # 400 s at 0.03 m/s: nine 1.28 m lines of the first pass
     np.testing.assert_allclose(np.diff(lines), 0.05, atol=1e-9)
     yaw = pen.rpy[:, 2]
-    assert yaw.max() - yaw.min() > 0.95 * (MASTER.yaw_limits[1] - MASTER.yaw_limits[0])
+    assert yaw.max() - yaw.min() > 0.95 * (
+        RASTER_MASTER.yaw_limits[1] - RASTER_MASTER.yaw_limits[0]
+    )
     period = t[1:][np.diff(np.sign(yaw - yaw.mean())) > 0]
     assert np.median(np.diff(period)) == pytest.approx(3.0, abs=0.01)
 
 
 def test_random_sweep_is_seeded_and_smooth():
-    a = Sweep(MASTER, SweepSettings(strategy="random", seed=1), 120.0)
-    b = Sweep(MASTER, SweepSettings(strategy="random", seed=1), 120.0)
-    c = Sweep(MASTER, SweepSettings(strategy="random", seed=2), 120.0)
+    a = Sweep(RASTER_MASTER, SweepSettings(strategy="random", seed=1), 120.0)
+    b = Sweep(RASTER_MASTER, SweepSettings(strategy="random", seed=1), 120.0)
+    c = Sweep(RASTER_MASTER, SweepSettings(strategy="random", seed=2), 120.0)
     t = np.arange(0.0, 120.0, 0.001)
     pa = a.pen(t)
     np.testing.assert_array_equal(pa.position, b.pen(t).position)
     assert not np.array_equal(pa.position, c.pen(t).position)
     jump = np.abs(np.diff(pa.position, axis=0)).max()
-    assert jump < 0.1 / MASTER.scale * 0.01  # < 1 mm/ms at the slave: no jumps
+    assert jump < 0.1 / RASTER_MASTER.scale * 0.01  # < 1 mm/ms at the slave: no jumps
 
 
-def test_a_slice_of_time_is_the_same_schedule():
-    sweep = Sweep(MASTER, SweepSettings(), 200.0)
+def test_a_slice_of_time_is_the_same_raster_schedule():
+    sweep = Sweep(RASTER_MASTER, RASTER, 200.0)
     t = np.arange(0.0, 200.0, 0.02)
     whole = sweep.pen(t).position
     np.testing.assert_array_equal(sweep.pen(t[5000:]).position, whole[5000:])
+    session = sweep.session(100.0)
+    pen = session.pen(t[5000:5010], 0.0)
+    np.testing.assert_array_equal(pen.position, whole[5000:5010])
+    assert not pen.coupled.any()  # the operator takes the pen first
 
 
 def test_sweep_settings_are_checked():
@@ -68,5 +173,9 @@ def test_sweep_settings_are_checked():
         SweepSettings(speed=0.0)
     with pytest.raises(InvalidSetting):
         SweepSettings(yaw_span=1.5)
+    with pytest.raises(InvalidSetting):
+        SweepSettings(feel_error=0.0)
+    with pytest.raises(InvalidSetting):
+        SweepSettings(grab=-1.0)
     with pytest.raises(InvalidSetting):
         Sweep(MASTER, SweepSettings(), 0.0)

@@ -34,6 +34,7 @@ def _record(args: argparse.Namespace) -> int:
         seed=args.seed,
         strategy=args.strategy,
         no_filter=args.no_filter,
+        lift=args.lift,
     )
     results = record(scene_settings(args.scenario), settings, Path(args.out))
     sim = sum(r.sim_seconds for r in results)
@@ -69,5 +70,6 @@ def add_record_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--strategy", choices=("raster", "random"), help="sweep strategy")
     p.add_argument("--shards", type=int, help="independent time slices (parallel processes)")
     p.add_argument("--workers", type=int, help="processes (default: all cores)")
+    p.add_argument("--lift", type=float, help="torso lift [m], fixed during the sweep")
     p.add_argument("--no-filter", action="store_true", help="record without the height filter")
     p.set_defaults(func=_record)
