@@ -138,3 +138,30 @@ def reachable_region(
                     queue.append((nb, q))
         out[float(yaw)] = np.array(sorted(solved), float).reshape(-1, 2) * s.step
     return out
+
+
+def main() -> None:
+    import argparse
+    import time
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--lift", type=float, default=0.03, help="torso lift [m]")
+    parser.add_argument("--yaw-limit", type=float, default=2.2, help="master yaw range ± [rad]")
+    args = parser.parse_args()
+    start = time.perf_counter()
+    region = reachable_region(args.lift, grasp_yaws((-args.yaw_limit, args.yaw_limit)))
+    print(f"reachable level region at lift {args.lift} m ({time.perf_counter() - start:.0f} s):")
+    print("  yaw [deg]  points  area [m²]  x [m]          y [m]")
+    for yaw, p in region.items():
+        if len(p) == 0:
+            print(f"  {math.degrees(yaw):9.1f}  {0:6d}")
+            continue
+        area = len(p) * ReachSettings().step ** 2
+        print(
+            f"  {math.degrees(yaw):9.1f}  {len(p):6d}  {area:9.3f}  "
+            f"{p[:, 0].min():+.3f}…{p[:, 0].max():+.3f}  {p[:, 1].min():+.3f}…{p[:, 1].max():+.3f}"
+        )
+
+
+if __name__ == "__main__":
+    main()

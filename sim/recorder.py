@@ -47,6 +47,9 @@ class RecordSettings:
         joint_state_hz: `/joint_states` rate [Hz].
         master_log: also write the pen stream (`master.rate_hz`) to `/master/pose`.
         lift: lift [m], fixed during the sweep.
+        approach: [s] before each shard's bag starts, the arm tracks the sweep's first
+            goal from the home pose (as the thesis' operator started the recording
+            with the gripper on the plane); not recorded.
         master, sweep, controller: the chain's parts.
     """
 
@@ -56,6 +59,7 @@ class RecordSettings:
     joint_state_hz: float = 50.0
     master_log: bool = True
     lift: float = 0.03
+    approach: float = 5.0
     master: MasterSettings = field(default_factory=MasterSettings)
     sweep: SweepSettings = field(default_factory=SweepSettings)
     controller: ControllerSettings = field(default_factory=ControllerSettings)
@@ -127,6 +131,11 @@ def record_shard(
     periods = round((end - start) / dt)
     chunk = max(1, round(record.controller.rate_hz * record.sweep.reaction))  # operator's period
     n_js = n_master = 0
+    if record.approach > 0:  # unrecorded: the arm brought to where the sweep starts
+        first_pen = operator.pen(np.array([start]), 0.0)
+        T_first = device.goal(first_pen.position, first_pen.rpy)[0]
+        for _ in range(round(record.approach / dt)):
+            slave.step(T_first)
     hold = slave.controller.frame_pose()  # the controlled frame's goal until first coupled
     with BagWriter(path, ROBOT_JOINTS) as bag:
         for first in range(0, periods, chunk):

@@ -14,7 +14,7 @@ the tracking error the operator sees. Three strategies:
   the device's limit); the pen then steps to the next line; where a step or a whole
   line lags, or at the device's depth limit, a new pass starts back the other way,
   between the earlier lines (golden-ratio offsets).
-  Shards are sessions: shard j of J starts at line j/J of pass j, yaw phase from the
+  Shards are sessions: shard j of J starts at line (j + ½)/J of pass j, yaw phase from the
   seed, so the same scenario, seed and shard count give the same recording.
 
 - `raster`: open loop, boustrophedon lines across the workspace width, the line spacing one
@@ -248,7 +248,7 @@ class EdgeOperator(Session):
         rng = np.random.default_rng([s.seed, index])
         self._pass = index
         lines = self._lines(self._pass)
-        self._line = min(len(lines) - 1, int(index / max(count, 1) * len(lines)))
+        self._line = min(len(lines) - 1, int((index + 0.5) / max(count, 1) * len(lines)))
         self._x, self._y = float(lines[self._line]), 0.0
         self._x_to = self._x
         self._yaw = float(rng.uniform(self._yaw_lo, self._yaw_hi))

@@ -61,7 +61,7 @@ def test_edge_operator_backs_off_where_the_arm_lags():
     def error_of(goals, pen):
         return float(max(0.0, np.linalg.norm(goals[-1, :2, 3] - centre) - radius))
 
-    session = Sweep(MASTER, s, 900.0).session(0.0, 1, 2)  # starts on the middle line
+    session = Sweep(MASTER, s, 900.0).session(0.0)  # one shard: starts on the middle line
     _, _, goals = _run(session, 900.0, error_of, rate=50.0)
     beyond = np.linalg.norm(goals[:, :2, 3] - centre, axis=1) - radius
     # The operator sees the error a reaction period late and turns the line back
