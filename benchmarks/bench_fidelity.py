@@ -101,6 +101,7 @@ def main() -> int:
     parser.add_argument("--minutes", type=float, default=4.0, help="else this many minutes")
     parser.add_argument("--shards", type=int, default=2)
     parser.add_argument("--bags", type=Path, help="read this recording instead of recording")
+    parser.add_argument("--out", type=Path, help="keep the recording here (a new folder)")
     parser.add_argument("--skip-reach", action="store_true")
     args = parser.parse_args()
     settings = (
@@ -113,7 +114,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         bags = args.bags
         if bags is None:
-            bags = Path(tmp) / "sweep"
+            bags = args.out or Path(tmp) / "sweep"
             start = time.perf_counter()
             record(SceneSettings(), settings, bags, show_progress=False)
             wall = time.perf_counter() - start
@@ -135,10 +136,8 @@ def main() -> int:
         print(f"  swept {name}: {v.min():+.3f}…{v.max():+.3f} m (5–95 %: {lo:+.3f}…{hi:+.3f})")
     minutes = (rec.stamps - rec.stamps[0]) / 60e9
     print("coverage curve: minutes, level cells")
-    for n in (1, 2, 4, 10, 20, 30, 40, 53.3):
-        if n > minutes[-1] + 1e-9 and n != 1:
-            break
-        keep = minutes < n
+    for n in [n for n in (1, 2, 3, 5, 10, 20, 30, 40, 50) if n < minutes[-1]] + [minutes[-1]]:
+        keep = minutes <= n
         m = build_map(rec.arm()[keep], rec.lift()[keep], kin)
         level = int(np.sum((m.cells[:, 3] == 0) & (m.cells[:, 4] == 0)))
         print(f"  {n:5.1f}  {level:6d}")
@@ -150,7 +149,9 @@ def main() -> int:
     if not args.skip_reach:
         lift = float(np.median(rec.lift()))
         start = time.perf_counter()
-        region = reachable_region(lift, grasp_yaws(settings.master.yaw_limits))
+        region = reachable_region(
+            lift, grasp_yaws(settings.master.yaw_limits), starts=(SceneSettings().arm_home,)
+        )
         step = ReachSettings().step
         print(f"reachable level region at lift {lift:.3f} m: {time.perf_counter() - start:.0f} s")
         wide = coverage(T, region, height, 0.025, math.pi / 16)

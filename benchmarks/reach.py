@@ -4,12 +4,13 @@ For each grasp yaw (multiples of the map's π/8 inside the master's yaw range) t
 level TCP poses at `height` on a 2.5 cm grid in `base_footprint` that the chain's
 own controller reaches: the mink QP of `sim/controller.py` (joint limits with its
 margin, self-collision between forearm/gripper and body, the head at 0/0) run to
-convergence at a coarse rate. The grid is flood-filled from a seed point in front
-of the shoulder: a point is tried warm-started from a reached neighbour (the IK
-then follows one branch, as an operator's arm does), and if that fails once more
-from the controller's posture. Points are reached when the error falls below
-`tolerance`; a try stops when the error stops falling. A region the flood cannot
-connect to the seed is not found: the figure is a lower bound of the reachable set.
+convergence at a coarse rate. The grid is flood-filled: a point is tried
+warm-started from a reached neighbour (the IK then follows one branch, as an
+operator's arm does). Points are reached when the error falls below
+`tolerance`; a try stops when the error stops falling. Seeds every 20 cm are
+tried from the posture and the given start configurations, and each reached seed
+floods its neighbourhood; a point no seed's flood connects to is not found, so the
+figure is a lower bound of the reachable set.
 """
 
 from __future__ import annotations
@@ -79,65 +80,67 @@ def _solve(
     return None
 
 
-def _seed(
-    c: WholeBodyController,
-    lift: float,
-    shoulder: np.ndarray,
-    yaw: float,
-    posture: np.ndarray,
-    s: ReachSettings,
-) -> tuple[int, int]:
-    """The first grid point the posture reaches, tried along the yaw's direction from
-    the shoulder (0.4–0.8 m) and 0.2 m to either side of it."""
-    ahead = np.array([math.cos(yaw), math.sin(yaw)])
-    side = np.array([-ahead[1], ahead[0]])
-    for d in (0.6, 0.5, 0.7, 0.4, 0.8):
-        for off in (0.0, -0.2, 0.2):
-            x, y = shoulder[:2] + d * ahead + off * side
-            ij = (round(x / s.step), round(y / s.step))
-            T = _goal(ij[0] * s.step, ij[1] * s.step, s.height, yaw)
-            if _solve(c, T, lift, posture, s) is not None:
-                return ij
-    return (round(shoulder[0] / s.step), round(shoulder[1] / s.step))
-
-
 def reachable_region(
-    lift: float, yaws: np.ndarray, settings: ReachSettings | None = None
+    lift: float,
+    yaws: np.ndarray,
+    settings: ReachSettings | None = None,
+    starts: tuple[tuple[float, ...], ...] = (),
 ) -> dict[float, np.ndarray]:
-    """Reached grid points per yaw: {yaw [rad]: (M, 2) x, y [m] in `base_footprint`}."""
+    """Reached grid points per yaw: {yaw [rad]: (M, 2) x, y [m] in `base_footprint`}.
+
+    `starts`: arm configurations (7,) [rad] tried, besides the controller's posture,
+    at the seeds (every eighth grid point, 20 cm apart) from which the flood fills.
+    """
     s = settings or ReachSettings()
     kin = TiagoKinematics()
     shoulder = kin.shoulder_position(lift)
     c = WholeBodyController(ControllerSettings(rate_hz=s.rate_hz))
-    posture = np.array(c.settings.posture)
+    firsts = [np.array(c.settings.posture), *(np.array(q) for q in starts)]
     n = math.ceil(s.radius / s.step)
     ij0 = (round(shoulder[0] / s.step), round(shoulder[1] / s.step))
+
+    def within(ij: tuple[int, int]) -> bool:
+        x, y = ij[0] * s.step, ij[1] * s.step
+        return math.hypot(x - shoulder[0], y - shoulder[1]) <= s.radius
+
+    seeds = [
+        (ij0[0] + i, ij0[1] + j)
+        for i in range(-n, n + 1, 8)
+        for j in range(-n, n + 1, 8)
+        if within((ij0[0] + i, ij0[1] + j))
+    ]
     out = {}
     for yaw in yaws:
         solved: dict[tuple[int, int], np.ndarray] = {}
-        tried: set[tuple[int, int]] = set()
-        queue = deque([(_seed(c, lift, shoulder, float(yaw), posture, s), posture)])
-        while queue:
-            ij, q0 = queue.popleft()
-            if ij in tried:
+        for seed in seeds:
+            if seed in solved:
                 continue
-            tried.add(ij)
-            x, y = ij[0] * s.step, ij[1] * s.step
-            if math.hypot(x - shoulder[0], y - shoulder[1]) > s.radius:
-                continue
-            T = _goal(x, y, s.height, float(yaw))
-            q = _solve(c, T, lift, q0, s)
-            if q is None and q0 is not posture:
-                q = _solve(c, T, lift, posture, s)
+            T = _goal(seed[0] * s.step, seed[1] * s.step, s.height, float(yaw))
+            q = next((q for q0 in firsts if (q := _solve(c, T, lift, q0, s)) is not None), None)
             if q is None:
                 continue
-            solved[ij] = q
-            for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-                nb = (ij[0] + d[0], ij[1] + d[1])
-                if nb not in tried and abs(nb[0] - ij0[0]) <= n and abs(nb[1] - ij0[1]) <= n:
-                    queue.append((nb, q))
+            solved[seed] = q
+            tried = {seed}  # per flood: a point one branch missed, another may reach
+            queue = deque((nb, q) for nb in _neighbours(seed))
+            while queue:
+                ij, q0 = queue.popleft()
+                if ij in tried or ij in solved or not within(ij):
+                    continue
+                tried.add(ij)
+                T = _goal(ij[0] * s.step, ij[1] * s.step, s.height, float(yaw))
+                q = _solve(c, T, lift, q0, s)
+                if q is None:
+                    continue
+                solved[ij] = q
+                queue.extend(
+                    (nb, q) for nb in _neighbours(ij) if nb not in tried and nb not in solved
+                )
         out[float(yaw)] = np.array(sorted(solved), float).reshape(-1, 2) * s.step
     return out
+
+
+def _neighbours(ij: tuple[int, int]) -> list[tuple[int, int]]:
+    return [(ij[0] + 1, ij[1]), (ij[0] - 1, ij[1]), (ij[0], ij[1] + 1), (ij[0], ij[1] - 1)]
 
 
 def main() -> None:

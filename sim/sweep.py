@@ -35,6 +35,7 @@ clutch open for `grab` seconds (the operator takes the pen).
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Literal
 
@@ -204,7 +205,7 @@ class Sweep:
         return p, yaw
 
 
-class Session:
+class Session(ABC):
     """One shard's operator: pen signals for the next reaction period."""
 
     def __init__(self, sweep: Sweep, start: float) -> None:
@@ -218,8 +219,9 @@ class Session:
         coupled = samples.t >= self.start + self.sweep.settings.grab
         return PenSamples(samples.t, samples.position, samples.rpy, coupled, samples.gripper)
 
+    @abstractmethod
     def _pen(self, t: np.ndarray, error: float) -> PenSamples:
-        raise NotImplementedError
+        """The strategy's pen signals at times t, before the clutch of `grab`."""
 
 
 class OpenLoop(Session):
