@@ -32,7 +32,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from reach import ReachSettings, grasp_yaws, reachable_region
+from reach import ReachSettings, grasp_yaws, load_region, reachable_region
 from scipy.spatial import cKDTree
 
 from itcm.builder import build_map
@@ -103,6 +103,7 @@ def main() -> int:
     parser.add_argument("--bags", type=Path, help="read this recording instead of recording")
     parser.add_argument("--out", type=Path, help="keep the recording here (a new folder)")
     parser.add_argument("--skip-reach", action="store_true")
+    parser.add_argument("--region", help="the reachable region saved by reach.py --save")
     args = parser.parse_args()
     settings = (
         record_settings(SCENARIO)
@@ -149,9 +150,14 @@ def main() -> int:
     if not args.skip_reach:
         lift = float(np.median(rec.lift()))
         start = time.perf_counter()
-        region = reachable_region(
-            lift, grasp_yaws(settings.master.yaw_limits), starts=(SceneSettings().arm_home,)
-        )
+        if args.region:
+            region_lift, region = load_region(args.region)
+            if abs(region_lift - lift) > 1e-3:
+                raise SystemExit(f"{args.region} is for lift {region_lift} m, not {lift:.3f} m")
+        else:
+            region = reachable_region(
+                lift, grasp_yaws(settings.master.yaw_limits), starts=(SceneSettings().arm_home,)
+            )
         step = ReachSettings().step
         print(f"reachable level region at lift {lift:.3f} m: {time.perf_counter() - start:.0f} s")
         wide = coverage(T, region, height, 0.025, math.pi / 16)

@@ -24,6 +24,7 @@ import numpy as np
 from itcm.grid import matrix_from_rpy
 from itcm.robot import TiagoKinematics
 from sim.controller import ControllerSettings, WholeBodyController
+from sim.scene import SceneSettings
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,19 @@ def reachable_region(
     return out
 
 
+def save_region(path: str, lift: float, region: dict[float, np.ndarray]) -> None:
+    """Write a region and its lift [m] to an .npz (keys: yaws, lift, points_<i>)."""
+    yaws = np.array(list(region))
+    points = {f"points_{i}": p for i, p in enumerate(region.values())}
+    np.savez(path, yaws=yaws, lift=lift, **points)
+
+
+def load_region(path: str) -> tuple[float, dict[float, np.ndarray]]:
+    """The lift [m] and region of `save_region`."""
+    with np.load(path) as f:
+        return float(f["lift"]), {float(y): f[f"points_{i}"] for i, y in enumerate(f["yaws"])}
+
+
 def _neighbours(ij: tuple[int, int]) -> list[tuple[int, int]]:
     return [(ij[0] + 1, ij[1]), (ij[0] - 1, ij[1]), (ij[0], ij[1] + 1), (ij[0], ij[1] - 1)]
 
@@ -150,9 +164,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lift", type=float, default=0.03, help="torso lift [m]")
     parser.add_argument("--yaw-limit", type=float, default=2.2, help="master yaw range ± [rad]")
+    parser.add_argument("--save", help="also write the region to this .npz (for bench_fidelity)")
     args = parser.parse_args()
     start = time.perf_counter()
-    region = reachable_region(args.lift, grasp_yaws((-args.yaw_limit, args.yaw_limit)))
+    region = reachable_region(
+        args.lift, grasp_yaws((-args.yaw_limit, args.yaw_limit)), starts=(SceneSettings().arm_home,)
+    )
+    if args.save:
+        save_region(args.save, args.lift, region)
     print(f"reachable level region at lift {args.lift} m ({time.perf_counter() - start:.0f} s):")
     print("  yaw [deg]  points  area [m²]  x [m]          y [m]")
     for yaw, p in region.items():

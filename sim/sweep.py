@@ -13,18 +13,17 @@ the tracking error the operator sees. Three strategies:
   off along the line until the lag clears. A line is done at its far end (felt, or
   the device's limit); the pen then steps to the next line; where a step or a whole
   line lags, or at the device's depth limit, a new pass starts back the other way,
-  between the earlier lines (golden-ratio offsets).
-  Shards are sessions: shard j of J starts at line (j + ½)/J of pass j, yaw phase from the
-  seed, so the same scenario, seed and shard count give the same recording.
-
-- `raster`: open loop, boustrophedon lines across the workspace width, the line spacing one
-  map cell in slave metres; the yaw swings sinusoidally through its range while
+  between the earlier lines (golden-ratio offsets). Shards are sessions: shard j
+  of J starts at line (j + ½)/J of pass j, its yaw from the seed, so the same
+  scenario, seed and shard count give the same recording.
+- `raster`: open loop, boustrophedon lines across the workspace width, the line
+  spacing one map cell in slave metres; the yaw swings sinusoidally through its range while
   the pen moves, slow enough that every cell along a line sees every yaw bin.
   Later passes shift the lines by a fraction of the spacing (golden ratio) so
   repeated passes fill between earlier ones; without the recording filter the
   passes also step through heights.
-- `random`: open loop, random waypoints (seeded) in the workspace and the yaw range, reached
-  with minimum-jerk profiles at random speeds, with short dwells: an operator
+- `random`: open loop, random waypoints (seeded) in the workspace and the yaw
+  range, reached with minimum-jerk profiles at random speeds, with short dwells: an operator
   exploring freely.
 
 The open-loop strategies are functions of time `pen(t)` over the whole recording,

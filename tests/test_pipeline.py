@@ -32,7 +32,8 @@ def planned(sweep_bags, kin):
 
 def test_the_paper_task_has_feasible_base_poses(planned):
     itcm, task, task_map = planned
-    assert len(itcm) > 1000
+    level = (itcm.cells[:, 3] == 0) & (itcm.cells[:, 4] == 0)
+    assert level.sum() > 500 and level.mean() > 0.9  # the level-holding chain: ≈ 850, all level
     assert len(task.positions) == 2 and task.n_poses == 4  # frontal grasps (the table)
     assert 0 < len(task_map) < len(itcm)
     best, worst = task_map.best, task_map.worst

@@ -156,3 +156,12 @@ def test_uncoupled_start_holds_the_controlled_frame(tmp_path, kin):
     rec = load_recording([tmp_path / "w"])
     p = kin.fk("arm_7_link", rec.arm()[:25], rec.lift()[:25])[:, :3, 3]
     assert np.linalg.norm(p - p[0], axis=1).max() < 0.005
+
+
+def test_edge_operator_same_seed_same_bag(tmp_path):
+    """The operator reacts to the simulated arm; the simulation is deterministic."""
+    settings = RecordSettings(minutes=0.1, master_log=False, approach=1.0)
+    record(SCENE, settings, tmp_path / "a", show_progress=False)
+    record(SCENE, settings, tmp_path / "b", show_progress=False)
+    a, b = load_recording([tmp_path / "a"]), load_recording([tmp_path / "b"])
+    np.testing.assert_array_equal(a.positions, b.positions)
