@@ -171,10 +171,14 @@ class WholeBodyController:
         self._arm = np.array([self._qadr[n] for n in ARM_JOINTS])
         self._head = np.array([self._qadr[n] for n in HEAD_JOINTS])
         self._lift = self._qadr[LIFT_JOINT]
+        for name in (*HEAD_JOINTS, *([] if s.use_lift else [LIFT_JOINT])):
+            m.jnt_limited[m.joint(name).id] = 0  # frozen where it is: no margin moves it
         margin = s.limit_margin + 1e-9
         self._lower = np.full(m.nq, -np.inf)
         self._upper = np.full(m.nq, np.inf)
         for name, adr in self._qadr.items():
+            if not m.jnt_limited[m.joint(name).id]:
+                continue
             lo, hi = m.joint(name).range
             self._lower[adr], self._upper[adr] = lo + margin, hi - margin
         self.task = mink.FrameTask(
