@@ -89,8 +89,8 @@ class ControllerSettings:
         use_lift: solve for the lift too (else it is held where it is).
         velocity_scale: fraction of the URDF joint velocity limits used.
         limit_margin: distance [rad, m] kept from the joint limits, so that the servos'
-            overshoot never takes a joint past its URDF limit (measured: 0.025 rad on
-            `arm_3_joint` in the thesis-length level sweep).
+            overshoot never takes a joint past its URDF limit (measured: 0.025 rad past
+            a 0.02 margin on `arm_3_joint` in the thesis-length level sweep).
         collision_margin: minimum distance [m] kept between forearm/gripper and body.
         collision_detection: distance [m] under which a pair becomes a constraint.
         posture: arm posture (7,) [rad] of the null-space task.
@@ -105,7 +105,7 @@ class ControllerSettings:
     lm_damping: float = 1e-3
     use_lift: bool = False
     velocity_scale: float = 1.0
-    limit_margin: float = 0.04
+    limit_margin: float = 0.03
     collision_margin: float = 0.02
     collision_detection: float = 0.10
     posture: tuple[float, ...] = (1.2, -0.6, -1.6, 1.5, -1.2, 0.8, 0.0)
