@@ -18,6 +18,7 @@ thesis' 53 min 17 s of `scenarios/workspace_sweep.toml`), or reads one given wit
    |Δψ| ≤ π/16, i.e. a map cell centred there would hold it. The stricter share on
    the 2.5 cm grid itself (± 1.25 cm) is printed beside it.
 
+Samples past a joint limit (which `itcm build` refuses) are counted and left out.
 Exits non-zero when a target is missed. Run:
 `.venv/bin/python benchmarks/bench_fidelity.py [--thesis] [--bags DIR] [--skip-reach]`.
 """
@@ -25,6 +26,7 @@ Exits non-zero when a target is missed. Run:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import tempfile
@@ -121,6 +123,13 @@ def main() -> int:
             wall = time.perf_counter() - start
             print(f"recorded {settings.minutes:.2f} min in {settings.shards} shards: {wall:.0f} s")
         rec = load_recording([bags])
+    q = rec.arm()
+    outside = np.any((q < kin.arm_lower - 1e-3) | (q > kin.arm_upper + 1e-3), axis=1)
+    if outside.any():  # `itcm build` refuses them: the figures are of the others
+        print(f"{outside.sum()} samples past a joint limit (> 1 mrad) left out")
+        rec = dataclasses.replace(
+            rec, positions=rec.positions[~outside], stamps=rec.stamps[~outside]
+        )
     f = fidelity(rec, kin, height)
     print(f"{f['samples']} samples, {f['cells']} cells")
     print(f"  within {LEVEL_DEG:g}° of level:      {f['level share']:.1%}   (target ≥ 90 %)")
