@@ -1,154 +1,189 @@
-"""How faithful a map is to its recording: offsets, lifts, the nearest-sample rule.
+"""How faithfully the chain records the thesis' sweep: a level TCP at the task height.
 
-    python benchmarks/bench_fidelity.py [BAGS...]
+Records a sweep (the default 4-minute one of `itcm demo` and the tests, or the
+thesis' 53 min 17 s of `scenarios/workspace_sweep.toml`), or reads one given with
+`--bags`, and prints:
 
-Without BAGS it records the default 4-minute raster sweep (`scenarios/
-workspace_sweep.toml` cut to 4 minutes, 2 shards) into a temporary folder. Then,
-for the map built with each nearest-sample rule (`[build] nearest`):
+1. fidelity: share of samples within 5° of level (target ≥ 90 %), the map's mean
+   |roll| and |pitch| offset of kept samples from their cell centres (target
+   ≤ 0.03 rad), the TCP height's standard deviation (target ≤ 1 cm), the number of
+   level cells (roll = pitch = 0);
+2. the swept area: TCP x/y extents in `base_footprint` (min…max, 5th–95th pct);
+3. the coverage curve: level cells of the map of the first N minutes;
+4. per grasp yaw, the share of the kinematically reachable level region (IK on a
+   2.5 cm grid at the task height, the recorded lift: `benchmarks/reach.py`) that the
+   sweep covers (target ≥ 90 % for the thesis-length sweep). A reachable point
+   (x, y, ψ) is covered when a level sample (tilt ≤ 5°, TCP within the build's
+   ± 2.5 cm height band) lies within half a map cell of it: |Δx|, |Δy| ≤ 2.5 cm and
+   |Δψ| ≤ π/16, i.e. a map cell centred there would hold it. The stricter share on
+   the 2.5 cm grid itself (± 1.25 cm) is printed beside it.
 
-- the offsets of the kept samples from their cell centres: per axis mean and
-  largest |offset|, the total (Euclidean) offset and the rotation [deg];
-- the level cells (roll and pitch bins 0) per base layer;
-- for `pick_and_place.toml` and `pick_and_place_table_aware.toml`: the TS-ITCM's
-  cells, their lifts, the share at a recorded lift, and the best and worst pose
-  (task frame; the task frame seen from the base, as the thesis' Table 1; distance
-  and turn from the Expert pose);
-- how many cells keep another sample, and whether best and worst change, under
-  the thesis' literal rule.
-
-Target (issue 8): ≥ 95 % of the TS-ITCM cells of the default task at a recorded
-lift (within 1 mm); exits 1 when missed. The merge uses only level cells in a
-recorded lift's layer (`itcm.merge`), so the target holds by construction; what the
-recording's tilt costs shows as the level cells off those layers, printed here.
+Samples past a joint limit (which `itcm build` refuses) are counted and left out.
+Exits non-zero when a target is missed. Run:
+`.venv/bin/python benchmarks/bench_fidelity.py [--thesis] [--bags DIR] [--skip-reach]`.
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import math
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
+from reach import ReachSettings, grasp_yaws, load_region, reachable_region
+from scipy.spatial import cKDTree
 
-from itcm.build_settings import BuildSettings
 from itcm.builder import build_map
-from itcm.commands.plan import expert_pose, table1
-from itcm.lifts import file_lifts
-from itcm.map import ItcmMap
-from itcm.merge import plan
-from itcm.recording import expand_paths, load_recording
-from itcm.robot import TiagoKinematics
-from itcm.scenario import load_task_settings
-from itcm.selection import cell_offsets
+from itcm.grid import rpy_from_matrix
+from itcm.recording import load_recording
+from itcm.robot import TCP_FRAME, TiagoKinematics
+from sim.commands.record import record_settings
+from sim.recorder import record
+from sim.scene import SceneSettings
 
-ROOT = Path(__file__).resolve().parent.parent
-SCENARIOS = ("pick_and_place.toml", "pick_and_place_table_aware.toml")
-TARGET_SHARE = 0.95
-DEFAULT_MINUTES = 4.0  # `itcm demo`'s default sweep
+SCENARIO = "scenarios/workspace_sweep.toml"
+LEVEL_DEG = 5.0  # the issue's "within 5° of level"
+TARGETS = {"level share": 0.90, "roll/pitch offset": 0.03, "height std": 0.01, "coverage": 0.90}
 
 
-def _record(out: Path) -> list[Path]:
-    from sim.recorder import RecordSettings, record
-    from sim.scene import SceneSettings
-
-    settings = RecordSettings(minutes=DEFAULT_MINUTES, shards=2, master_log=False)
-    record(SceneSettings(), settings, out, show_progress=False)
-    return expand_paths([out])
+def tilt(T: np.ndarray) -> np.ndarray:
+    """Angle (N,) [rad] between the TCP's z axis and the base's, of poses (N, 4, 4)."""
+    return np.arccos(np.clip(T[:, 2, 2], -1.0, 1.0))
 
 
-def _offsets(m: ItcmMap) -> str:
-    dp, angle = cell_offsets(m.grid, m.cells, m.T_tcp_base)
-    mean, big = 100 * np.abs(dp).mean(axis=0), 100 * np.abs(dp).max(axis=0)
-    total = 100 * np.linalg.norm(dp, axis=1)
-    return (
-        f"  offsets from the cell centres [cm]: mean x {mean[0]:.2f} y {mean[1]:.2f} "
-        f"z {mean[2]:.2f}, largest x {big[0]:.2f} y {big[1]:.2f} z {big[2]:.2f}; total mean "
-        f"{total.mean():.2f}, largest {total.max():.2f}; rotation mean "
-        f"{math.degrees(angle.mean()):.1f} deg, largest {math.degrees(angle.max()):.1f} deg"
+def fidelity(rec, kin: TiagoKinematics, height: float) -> dict[str, float]:
+    """The four figures of one recording."""
+    T = kin.fk(TCP_FRAME, rec.arm(), rec.lift())
+    m = build_map(rec.arm(), rec.lift(), kin)
+    rpy = rpy_from_matrix(m.T_tcp_base[:, :3, :3])
+    centre = m.cells[:, 3:5] * m.grid.rot_step
+    offset = np.abs((rpy[:, :2] - centre + math.pi) % (2 * math.pi) - math.pi)
+    level = (m.cells[:, 3] == 0) & (m.cells[:, 4] == 0)
+    return {
+        "samples": len(rec),
+        "level share": float(np.mean(tilt(T) <= math.radians(LEVEL_DEG))),
+        "roll offset": float(offset[:, 0].mean()),
+        "pitch offset": float(offset[:, 1].mean()),
+        "height mean": float(T[:, 2, 3].mean() - height),
+        "height std": float(T[:, 2, 3].std()),
+        "cells": len(m),
+        "level cells": int(level.sum()),
+    }
+
+
+def coverage(
+    T: np.ndarray, region: dict[float, np.ndarray], height: float, half: float, half_yaw: float
+) -> dict[float, float]:
+    """Share of each yaw's reachable points (M, 2) with a level sample near them."""
+    ok = (tilt(T) <= math.radians(LEVEL_DEG)) & (np.abs(T[:, 2, 3] - height) <= 0.025)
+    p = T[ok, :2, 3]
+    yaw = np.arctan2(T[ok, 1, 0], T[ok, 0, 0])
+    out = {}
+    for psi, points in region.items():
+        near = np.abs((yaw - psi + math.pi) % (2 * math.pi) - math.pi) <= half_yaw
+        if len(points) == 0:
+            out[psi] = float("nan")
+            continue
+        tree = cKDTree(p[near]) if near.any() else None
+        if tree is None:
+            out[psi] = 0.0
+            continue
+        d, _ = tree.query(points, p=np.inf, distance_upper_bound=half + 1e-9)
+        out[psi] = float(np.mean(np.isfinite(d)))
+    return out
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--thesis", action="store_true", help="the 53 min 17 s sweep")
+    parser.add_argument("--minutes", type=float, default=4.0, help="else this many minutes")
+    parser.add_argument("--shards", type=int, default=2)
+    parser.add_argument("--bags", type=Path, help="read this recording instead of recording")
+    parser.add_argument("--out", type=Path, help="keep the recording here (a new folder)")
+    parser.add_argument("--skip-reach", action="store_true")
+    parser.add_argument("--region", help="the reachable region saved by reach.py --save")
+    args = parser.parse_args()
+    settings = (
+        record_settings(SCENARIO)
+        if args.thesis
+        else record_settings(None, minutes=args.minutes, shards=args.shards, master_log=False)
     )
-
-
-def _pose(name: str, pose, expert) -> str:
-    row = table1(pose, expert)
-    return (
-        f"    {name}: base x {pose.x:+.3f} y {pose.y:+.3f} m yaw {math.degrees(pose.yaw):+.1f} "
-        f"deg lift {pose.lift:.3f} m score {pose.score:.3f} | task from the base x "
-        f"{row['x']:+.3f} y {row['y']:+.3f} m θ {row['theta_deg']:+.1f} deg | from Expert "
-        f"{row['from_expert_m']:.3f} m {row['from_expert_deg']:+.1f} deg"
-    )
-
-
-def main(argv: list[str]) -> int:
+    height = settings.master.filter_height
     kin = TiagoKinematics()
     with tempfile.TemporaryDirectory() as tmp:
-        paths = expand_paths(argv) if argv else _record(Path(tmp) / "sweep")
-        recordings = [load_recording([p]) for p in paths]
-    settings = BuildSettings()
-    lifts = [r.lift() for r in recordings]
-    sources = [s for r in recordings for s in r.sources]
-    ref, per_file = file_lifts(lifts, sources, settings.grid.step, settings.lift_tolerance)
-    recorded = np.unique([ref + f.layer * settings.grid.step for f in per_file])
-    q = np.concatenate([r.arm() for r in recordings])
-    lift = np.concatenate(lifts)
-    print(f"{len(q)} samples from {len(paths)} file(s); recorded lifts {np.round(recorded, 4)} m")
-    maps = {}
-    for rule in ("closeness", "distance_product"):
-        rule_settings = dataclasses.replace(settings, nearest=rule)
-        m = build_map(q, lift, kin, rule_settings, sources, ref)
-        maps[rule] = m
-        level = (m.cells[:, 3] == 0) & (m.cells[:, 4] == 0)
-        layers, counts = np.unique(m.cells[level, 2], return_counts=True)
-        on = np.isin(m.cells[:, 2], m.meta.lift_layers)
-        print(
-            f"rule {rule}: {len(m)} cells, {level.sum()} level, of which {(level & on).sum()} in "
-            f"a recorded lift's layer {m.meta.lift_layers} (the merge uses only those); "
-            "level cells per layer"
+        bags = args.bags
+        if bags is None:
+            bags = args.out or Path(tmp) / "sweep"
+            start = time.perf_counter()
+            record(SceneSettings(), settings, bags, show_progress=False)
+            wall = time.perf_counter() - start
+            print(f"recorded {settings.minutes:.2f} min in {settings.shards} shards: {wall:.0f} s")
+        rec = load_recording([bags])
+    q = rec.arm()
+    outside = np.any((q < kin.arm_lower - 1e-3) | (q > kin.arm_upper + 1e-3), axis=1)
+    if outside.any():  # `itcm build` refuses them: the figures are of the others
+        print(f"{outside.sum()} samples past a joint limit (> 1 mrad) left out")
+        rec = dataclasses.replace(
+            rec, positions=rec.positions[~outside], stamps=rec.stamps[~outside]
         )
-        per_layer = zip(layers, counts, strict=True)
-        print("  " + ", ".join(f"{int(a):+d}: {int(b)}" for a, b in per_layer))
-        print(_offsets(m))
-    a, b = maps["closeness"], maps["distance_product"]
-    same_cells = np.array_equal(a.cells, b.cells)
-    moved = np.any(np.abs(a.T_tcp_base - b.T_tcp_base) > 1e-12, axis=(1, 2)) if same_cells else None
-    changed = int(moved.sum()) if moved is not None else -1
-    delta = np.abs(a.score - b.score) if same_cells else np.full(1, np.nan)
+    f = fidelity(rec, kin, height)
+    print(f"{f['samples']} samples, {f['cells']} cells")
+    print(f"  within {LEVEL_DEG:g}° of level:      {f['level share']:.1%}   (target ≥ 90 %)")
+    print(f"  mean |roll| offset from centre:  {f['roll offset']:.4f} rad (target ≤ 0.03)")
+    print(f"  mean |pitch| offset from centre: {f['pitch offset']:.4f} rad (target ≤ 0.03)")
     print(
-        f"literal rule: {changed} of {len(a)} cells keep another sample, "
-        f"{int(np.sum(delta > 1e-3))} change their score by more than 0.001 "
-        f"(largest change {delta.max():.3f})"
+        f"  TCP height: mean {f['height mean'] * 1e3:+.1f} mm, std {f['height std'] * 1e3:.1f} mm"
     )
-    share_default = 1.0
-    for name in SCENARIOS:
-        task_settings = load_task_settings(ROOT / "scenarios" / name)
-        expert = expert_pose(task_settings)
-        results = {}
-        for rule, m in maps.items():
-            _, tm = plan(m, task_settings)
-            results[rule] = tm
-            at = np.abs(tm.lift[:, None] - recorded[None]).min(axis=1) < 1e-3
-            values, counts = np.unique(tm.lift.round(4), return_counts=True)
-            per_lift = ", ".join(f"{v:.3f}: {c}" for v, c in zip(values, counts, strict=True))
-            print(
-                f"{name} ({rule}): {len(tm)} base cells, {100 * at.mean():.1f} % at a recorded "
-                f"lift; cells per lift {per_lift}"
+    print(f"  level cells:                     {f['level cells']}")
+    T = kin.fk(TCP_FRAME, rec.arm(), rec.lift())
+    x, y = T[:, 0, 3], T[:, 1, 3]
+    for name, v in (("x", x), ("y", y)):
+        lo, hi = np.percentile(v, [5, 95])
+        print(f"  swept {name}: {v.min():+.3f}…{v.max():+.3f} m (5–95 %: {lo:+.3f}…{hi:+.3f})")
+    minutes = (rec.stamps - rec.stamps[0]) / 60e9
+    print("coverage curve: minutes, level cells")
+    for n in [n for n in (1, 2, 3, 5, 10, 20, 30, 40, 50) if n < minutes[-1]] + [minutes[-1]]:
+        keep = minutes <= n
+        m = build_map(rec.arm()[keep], rec.lift()[keep], kin)
+        level = int(np.sum((m.cells[:, 3] == 0) & (m.cells[:, 4] == 0)))
+        print(f"  {n:5.1f}  {level:6d}")
+    missed = [
+        f["level share"] < TARGETS["level share"],
+        max(f["roll offset"], f["pitch offset"]) > TARGETS["roll/pitch offset"],
+        f["height std"] > TARGETS["height std"],
+    ]
+    if not args.skip_reach:
+        lift = float(np.median(rec.lift()))
+        start = time.perf_counter()
+        if args.region:
+            region_lift, region = load_region(args.region)
+            if abs(region_lift - lift) > 1e-3:
+                raise SystemExit(f"{args.region} is for lift {region_lift} m, not {lift:.3f} m")
+        else:
+            region = reachable_region(
+                lift, grasp_yaws(settings.master.yaw_limits), starts=(SceneSettings().arm_home,)
             )
-            print(_pose("best", tm.best, expert))
-            print(_pose("worst", tm.worst, expert))
-            if rule == "closeness" and name == SCENARIOS[0]:
-                share_default = float(at.mean())
-        for which in ("best", "worst"):
-            p, r = getattr(results["closeness"], which), getattr(results["distance_product"], which)
-            same = (p.x, p.y, p.yaw, p.lift) == (r.x, r.y, r.yaw, r.lift)
-            print(f"  {which} under the literal rule: {'unchanged' if same else 'changed'}")
-    ok = share_default >= TARGET_SHARE
-    print(
-        f"target: ≥ {100 * TARGET_SHARE:.0f} % of the default task's TS-ITCM at a recorded lift: "
-        f"{100 * share_default:.1f} % {'met' if ok else 'MISSED'}"
-    )
-    return 0 if ok else 1
+        step = ReachSettings().step
+        print(f"reachable level region at lift {lift:.3f} m: {time.perf_counter() - start:.0f} s")
+        wide = coverage(T, region, height, 0.025, math.pi / 16)
+        strict = coverage(T, region, height, step / 2, math.pi / 16)
+        print("  yaw [deg]  reachable [m²]  covered (±2.5 cm)  covered (±1.25 cm)")
+        for psi, points in region.items():
+            area = len(points) * step**2
+            print(
+                f"  {math.degrees(psi):9.1f}  {area:14.3f}  {wide[psi]:17.1%}  {strict[psi]:18.1%}"
+            )
+        total = sum(len(p) for p in region.values())
+        share = sum(wide[k] * len(p) for k, p in region.items() if len(p)) / total
+        print(f"  all yaws: {share:.1%} of {total} reachable points")
+        if args.thesis:
+            missed.append(share < TARGETS["coverage"])
+    return 1 if any(missed) else 0
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(main())

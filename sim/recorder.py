@@ -1,10 +1,12 @@
 """Record a workspace sweep through the whole telemanipulation chain into ROS 2 bags.
 
-Pen (1 kHz) → static scaled mapping (+ recording filter) → whole-body controller
-(50 Hz) → position servos → MuJoCo physics (500 Hz) → `/joint_states` (50 Hz, all
-robot joints, sim-time stamps) and the pen's own stream on `/master/pose`. A long
-sweep is cut into time shards, each an independent process with its own bag, all
-slices of one seeded schedule; the builder reads the shards as one recording.
+Operator (reacting to the tracking error it sees) → pen (1 kHz) → static scaled
+mapping (+ recording filter) → whole-body controller (50 Hz) → position servos →
+MuJoCo physics (500 Hz) → `/joint_states` (50 Hz, all robot joints, sim-time
+stamps) and the pen's own stream on `/master/pose`, all through the one
+teleoperation loop (`sim.teleop`). A long sweep is cut into shards, each an
+independent process with its own bag (time slices of one schedule, or one operator
+session each: `sim/sweep.py`); the builder reads the shards as one recording.
 
 Outputs follow the rule of `itcm.outputs`: an existing `out` is replaced only with
 `overwrite` and only if it holds an earlier recording, and then whole (a folder
@@ -42,6 +44,7 @@ from itcm.bags import JOINT_STATES_TOPIC
 from itcm.errors import InvalidSetting, ItcmError
 from itcm.interrupts import Terminated, raise_signal, signals_raise, uninterrupted
 from itcm.outputs import RECORDING, claimed, create_partial, write_manifest
+from itcm.robot import TiagoKinematics
 from sim.controller import ControllerSettings
 from sim.master import MasterDevice, MasterSettings
 from sim.physics import Physics
@@ -63,6 +66,9 @@ class RecordSettings:
         joint_state_hz: `/joint_states` rate [Hz].
         master_log: also write the pen stream (`master.rate_hz`) to `/master/pose`.
         lift: lift [m], fixed during the sweep.
+        approach: [s] before each shard's bag starts, the arm tracks the sweep's first
+            goal from the home pose (as the thesis' operator started the recording
+            with the gripper on the plane); not recorded.
         master, sweep, controller: the chain's parts.
     """
 
@@ -72,6 +78,7 @@ class RecordSettings:
     joint_state_hz: float = 50.0
     master_log: bool = True
     lift: float = 0.03
+    approach: float = 5.0
     master: MasterSettings = field(default_factory=MasterSettings)
     sweep: SweepSettings = field(default_factory=SweepSettings)
     controller: ControllerSettings = field(default_factory=ControllerSettings)
@@ -134,14 +141,21 @@ def record_shard(
     wall = time.perf_counter()
     physics = Physics(recording_scene(scene, record))
     start, end = shard_window(record, index)
-    operator = SweepOperator(Sweep(record.master, record.sweep, record.duration))
+    sweep = Sweep(record.master, record.sweep, record.duration)
+    session = sweep.session(start, index, record.shards)
+    device = MasterDevice(record.master)
     slave = Slave(physics, record.controller)
+    if record.approach > 0:  # unrecorded: the arm brought to where the sweep starts
+        first = session.pen(np.array([start]), 0.0)
+        slave.hold(device.goal(first.position, first.rpy)[0], record.approach)
     bag = BagSink(path, record.joint_state_hz, master_log=record.master_log)
     sinks = [bag] if progress is None else [bag, ProgressSink(progress)]
     try:
-        with TeleopLoop(operator, MasterDevice(record.master), slave, sinks, start=start) as loop:
+        operator = SweepOperator(session, end)
+        with TeleopLoop(operator, device, slave, sinks, start=start) as loop:
             seconds = loop.run(end - start)
     finally:
+        bag.close()  # also when the loop could not start (closing twice does nothing)
         physics.close()
     return ShardResult(
         str(path), bag.joint_states, bag.master_samples, seconds, time.perf_counter() - wall
@@ -172,6 +186,11 @@ def record(
         KeyboardInterrupt: SIGINT, or `itcm.interrupts.Terminated` for SIGTERM,
             after the bags were closed and moved onto `out`.
     """
+    lo, hi = TiagoKinematics(scene.robot).lift_limits
+    if not lo <= settings.lift <= hi:
+        raise InvalidSetting(
+            f"record lift {settings.lift} m is outside the lift's range [{lo}, {hi}] m"
+        )
     out = Path(out)
     bar = tqdm(
         total=settings.duration,

@@ -78,11 +78,14 @@ class Truth:
         T_base_cup: (4, 4) cup pose in `base_footprint` [m]; None in a scene without
             furniture (no cup).
         q: (17,) robot joint positions in `sim.physics.ROBOT_JOINTS` order.
+        goal_error: distance [m] of the controlled frame (the controller's command) to
+            the slave's current goal: the lag a sweeping operator feels for.
     """
 
     T_base_tcp: np.ndarray
     T_base_cup: np.ndarray | None
     q: np.ndarray
+    goal_error: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -218,7 +221,7 @@ class TeleopLoop:
             1.0 / (operator.update_hz * self.dt), "control rate", "operator update"
         )
         self.periods = 0
-        self.hold = self.physics.in_base(self.physics.tcp_pose())
+        self.hold = slave.controller.frame_pose()  # the controlled frame (TCP or wrist)
         self.goal = self.hold.copy()
         self.window_pen: PenSamples | None = None
         self.window_end = False
@@ -265,7 +268,8 @@ class TeleopLoop:
         """The simulator's ground truth now (copies)."""
         p = self.physics
         cup = p.in_base(p.cup_pose()) if p.settings.furniture else None
-        return Truth(p.in_base(p.tcp_pose()), cup, p.joint_positions())
+        goal_error = self.slave.controller.error(self.hold).position
+        return Truth(p.in_base(p.tcp_pose()), cup, p.joint_positions(), goal_error)
 
     def camera(self) -> CameraFrame:
         """The head camera now: RGB, segmentation, field of view, pose in the base."""

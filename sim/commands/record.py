@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from itcm.commands.flags import natural_int, positive_float, positive_int
+from itcm.commands.flags import finite_float, natural_int, positive_float, positive_int
 from itcm.interrupts import signal_name
 from itcm.outputs import partial_path
 from itcm.scenario import table
@@ -41,6 +41,7 @@ def _record(args: argparse.Namespace) -> int:
         seed=args.seed,
         strategy=args.strategy,
         no_filter=args.no_filter,
+        lift=args.lift,
     )
     out = Path(args.out)
     try:
@@ -98,6 +99,7 @@ def add_record_command(sub: argparse._SubParsersAction) -> None:
         "--shards", type=positive_int, help="independent time slices (parallel processes)"
     )
     p.add_argument("--workers", type=natural_int, help="processes (default 0: all cores)")
+    p.add_argument("--lift", type=finite_float, help="torso lift [m], fixed during the sweep")
     p.add_argument("--no-filter", action="store_true", help="record without the height filter")
     p.add_argument(
         "--overwrite",
