@@ -25,9 +25,16 @@ bench_fidelity.py` gives the recording-level figures):
   to 1 mm and the tilt to 0.2° while x/y fell 0.31 m short. Reachable goals are
   tracked as before (≤ 1 cm, ≤ 2° in 1 s; `tests/test_controller.py`).
 
-The weights are the choice: they never make the QP infeasible. The model keeps the
-head joints, frozen at the angles the robot's head really has (`reset`), so the
-self-collision constraints see the head where the scene points it.
+The weights are the choice: they never make the QP infeasible. They are the
+recording's (`LEVEL_HOLDING`, `sim.recorder.RecordSettings`' default and
+`scenarios/workspace_sweep.toml`). The class defaults stay position first (1, 1, 1
+: 0.05): from the tucked home posture the level-holding weights leave the scripted
+pick 15 cm and 31° short after its 2-s phases (the orientation and height terms
+hold the arm in a local minimum), where position first grasps to 4 mm and 0.4°
+(`tests/test_reach.py`); the simulated operator's trials were measured with them.
+
+The model keeps the head joints, frozen at the angles the robot's head really has
+(`reset`), so the self-collision constraints see the head where the scene points it.
 
 The controller owns a separate MuJoCo model of the robot alone, rooted at
 `base_footprint`, so its world frame is the base frame.
@@ -99,8 +106,8 @@ class ControllerSettings:
 
     rate_hz: float = 50.0
     frame: str = TCP_FRAME
-    position_cost: tuple[float, float, float] = (1.0, 1.0, 10.0)
-    orientation_cost: float = 10.0
+    position_cost: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    orientation_cost: float = 0.05
     posture_cost: float = 1e-3
     lm_damping: float = 1e-3
     use_lift: bool = False
@@ -118,6 +125,10 @@ class ControllerSettings:
             raise InvalidSetting(f"controller rate must be > 0 Hz, got {self.rate_hz}")
         if len(self.posture) != 7:
             raise InvalidSetting(f"controller posture needs 7 values, got {self.posture}")
+
+
+LEVEL_HOLDING = ControllerSettings(position_cost=(1.0, 1.0, 10.0), orientation_cost=10.0)
+"""The recording's weights: out of reach the TCP falls short in x/y, level and at height."""
 
 
 @dataclass(frozen=True)

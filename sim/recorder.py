@@ -45,7 +45,7 @@ from itcm.errors import InvalidSetting, ItcmError
 from itcm.interrupts import Terminated, raise_signal, signals_raise, uninterrupted
 from itcm.outputs import RECORDING, claimed, create_partial, write_manifest
 from itcm.robot import TiagoKinematics
-from sim.controller import ControllerSettings
+from sim.controller import LEVEL_HOLDING, ControllerSettings
 from sim.master import MasterDevice, MasterSettings
 from sim.physics import Physics
 from sim.scene import SceneSettings
@@ -81,7 +81,7 @@ class RecordSettings:
     approach: float = 5.0
     master: MasterSettings = field(default_factory=MasterSettings)
     sweep: SweepSettings = field(default_factory=SweepSettings)
-    controller: ControllerSettings = field(default_factory=ControllerSettings)
+    controller: ControllerSettings = LEVEL_HOLDING
 
     def __post_init__(self) -> None:
         if not self.minutes > 0:

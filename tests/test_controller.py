@@ -9,7 +9,7 @@ import pytest
 from itcm.errors import InvalidSetting
 from itcm.grid import matrix_from_rpy
 from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT
-from sim.controller import ControllerSettings, WholeBodyController
+from sim.controller import LEVEL_HOLDING, ControllerSettings, WholeBodyController
 from sim.physics import Physics
 from sim.scene import SceneSettings
 from sim.slave import Slave
@@ -63,7 +63,7 @@ def test_reachable_level_goals_tracked_within_1cm_2deg_in_1s(physics, kin, rng):
         start = np.clip(q_goal + rng.uniform(-0.2, 0.2, 7), kin.arm_lower, kin.arm_upper)
         physics.set_joints({LIFT_JOINT: LIFT} | dict(zip(ARM_JOINTS, start, strict=True)))
         physics.forward()
-        slave = Slave(physics)
+        slave = Slave(physics, LEVEL_HOLDING)
         position, _ = slave.hold(T_goal, 1.0)
         tilt = _tilt(physics.in_base(physics.tcp_pose()))
         worst = np.maximum(worst, [position, tilt])
@@ -81,7 +81,7 @@ def test_out_of_reach_the_position_falls_short_and_the_tcp_stays_level(physics, 
         T_goal[:3, 3] += 0.5 * out / np.linalg.norm(out)
         physics.set_joints({LIFT_JOINT: LIFT} | dict(zip(ARM_JOINTS, q_goal, strict=True)))
         physics.forward()
-        slave = Slave(physics)
+        slave = Slave(physics, LEVEL_HOLDING)
         position, _ = slave.hold(T_goal, 2.0)
         T = physics.in_base(physics.tcp_pose())
         where = (T_goal[:3, 3], T[:3, 3], np.degrees(_tilt(T)))
@@ -94,8 +94,8 @@ def test_the_old_weights_tilt_the_tcp_out_of_reach(physics):
     """The measured reason for the weights: position 1 : orientation 0.05 gives way."""
     (T_goal,) = _level_goals(np.array([[1.3, -0.2, 0.0]]))
     physics.reset()
-    Slave(physics).hold(_level_goals(np.array([[0.7, -0.2, 0.0]]))[0], 2.0)
-    old = ControllerSettings(position_cost=(1.0, 1.0, 1.0), orientation_cost=0.05)
+    Slave(physics, LEVEL_HOLDING).hold(_level_goals(np.array([[0.7, -0.2, 0.0]]))[0], 2.0)
+    old = ControllerSettings()  # position first, the class default
     Slave(physics, old).hold(T_goal, 2.0)
     assert _tilt(physics.in_base(physics.tcp_pose())) > np.radians(10.0)
 

@@ -181,16 +181,20 @@ def test_sweep_settings_are_checked():
         Sweep(MASTER, SweepSettings(), 0.0)
 
 
-def test_sweep_operator_plays_the_schedule_until_its_end():
+def test_sweep_operator_plays_the_session_until_its_end():
+    """Open loop, the operator plays the schedule whatever lag it is told; it reads the
+    lag from the percept's truth and reacts every reaction period."""
     from sim.sweep import SweepOperator
+    from sim.teleop import MasterState, Percept, Truth
 
     sweep = Sweep(MASTER, SweepSettings(strategy="random", seed=3), 2.0)
-    operator = SweepOperator(sweep)
+    operator = SweepOperator(sweep.session(0.0), 2.0)
+    assert operator.update_hz == pytest.approx(1.0 / sweep.settings.reaction)
+    lagging = Truth(np.eye(4), None, np.zeros(17), goal_error=1.0)
+    percept = Percept(0.0, MasterState(np.eye(4), False, False, np.zeros(3)), None, lagging)
     t = np.arange(0.0, 1.0, 0.001)
-    pen = operator.act(None, t)
+    pen = operator.act(percept, t)
     np.testing.assert_array_equal(pen.position, sweep.pen(t).position)
     assert not operator.finished
-    operator.act(None, t + 1.0)  # its last sample is the schedule's last before 2 s
+    operator.act(percept, t + 1.0)  # its last sample is the schedule's last before 2 s
     assert operator.finished
-    with pytest.raises(InvalidSetting):
-        SweepOperator(sweep, update_hz=0.0)

@@ -25,7 +25,7 @@ from sim.sweep import Sweep, SweepOperator, SweepSettings
 from sim.teleop import LoopSettings, Percept, TeleopLoop
 
 FREE = SceneSettings(furniture=False, base_pose=(0.0, 0.0, 0.0))
-RANDOM = SweepSettings(strategy="random", seed=3)
+RANDOM = SweepSettings(strategy="random", seed=3, grab=0.0)  # coupled from the start
 GRID = Grid(step=0.05, rot_step=math.pi / 8, z_origin=-0.41)  # as tests/test_task.py
 
 
@@ -55,7 +55,7 @@ class Watcher:
     """A sweep operator that keeps the percepts it was handed."""
 
     def __init__(self, sweep: Sweep, update_hz: float) -> None:
-        self.inner = SweepOperator(sweep, update_hz)
+        self.inner = SweepOperator(sweep.session(0.0), sweep.duration)
         self.update_hz = update_hz
         self.percepts: list[Percept] = []
 
@@ -154,7 +154,7 @@ def test_update_rate_must_give_whole_periods(free_physics):
         _loop(free_physics, update_hz=7.0)
     with pytest.raises(InvalidSetting, match="master rate"):
         physics = free_physics
-        operator = SweepOperator(Sweep(MasterSettings(), RANDOM, 10.0))
+        operator = SweepOperator(Sweep(MasterSettings(), RANDOM, 10.0).session(0.0), 10.0)
         TeleopLoop(operator, MasterDevice(MasterSettings(rate_hz=1010.0)), Slave(physics))
 
 
