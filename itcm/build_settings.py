@@ -30,7 +30,9 @@ class BuildSettings:
             best visibility (geometric; pitch < 0 below the horizontal).
         check_limits: refuse samples outside the joint limits.
         limit_tolerance: how far [rad, or m for the lift] a sample may lie beyond a
-            limit before it is refused.
+            limit before it is refused: the servos overshoot a limit the controller
+            keeps its margin from (measured: up to 6.6 mrad, 17 of 159,849 samples past
+            1 mrad, in the thesis-length level sweep); such samples score 0 (Tsai).
         nearest: which sample a cell keeps (`itcm.selection`): "closeness", the
             highest product of closenesses (ours, the default), or
             "distance_product", the thesis' literal "lowest product of normalised
@@ -50,7 +52,7 @@ class BuildSettings:
     goal_yaw_deg: float = 0.0
     goal_pitch_deg: float = -45.0
     check_limits: bool = True
-    limit_tolerance: float = 1e-3
+    limit_tolerance: float = 0.01
     nearest: NearestRule = "closeness"
     lift_tolerance: float = 0.005
 

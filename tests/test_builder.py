@@ -191,16 +191,17 @@ def test_bad_recordings_are_refused_clearly(kin, rng):
     with pytest.raises(InvalidRecording, match=r"torso_lift_joint is inf at sample 4"):
         build_map(q, bad_lift, kin)
     out = q.copy()
-    out[9, 3] = kin.arm_upper[3] + 0.01
+    out[9, 3] = kin.arm_upper[3] + 0.02
     with pytest.raises(
         InvalidRecording,
-        match=r"arm_4_joint = 2\.36619 at sample 9 is outside its limits \[-0\.392699, 2\.35619\]",
+        match=r"arm_4_joint = 2\.37619 at sample 9 is outside its limits \[-0\.392699, 2\.35619\]",
     ):
         build_map(out, lift, kin)
-    # Within the tolerance it is accepted; with the check off, anything finite goes.
-    out[9, 3] = kin.arm_upper[3] + 1e-7
+    # Within the tolerance (a servo's overshoot) it is accepted; with the check off,
+    # anything finite goes.
+    out[9, 3] = kin.arm_upper[3] + 0.0066
     build_map(out, lift, kin)
-    out[9, 3] = kin.arm_upper[3] + 0.01
+    out[9, 3] = kin.arm_upper[3] + 0.02
     build_map(out, lift, kin, dataclasses.replace(BuildSettings(), check_limits=False))
     with pytest.raises(InvalidRecording, match="no samples"):
         build_map(np.zeros((0, 7)), np.zeros(0), kin)

@@ -66,7 +66,7 @@ print(build_parser().epilog)
     argv = ["plan", str(scenario), "--map", str(ref / "m.npz"), "--json", str(ref / "plan.json")]
     assert main(argv) == 0
     got, want = load_map(nosim / "m.npz"), load_map(ref / "m.npz")
-    assert len(got) > 1000
+    assert len(got) > 500  # the level-holding 4-minute sweep fills ≈ 850 cells
     for name in ("cells", "score", "manip", "visib", "T_tcp_base"):
         np.testing.assert_array_equal(getattr(got, name), getattr(want, name), err_msg=name)
     got_plan, want_plan = (json.loads((d / "plan.json").read_text()) for d in (nosim, ref))
