@@ -28,6 +28,8 @@ BUILTIN_COMMANDS: tuple[tuple[str, str, str, str | None], ...] = (
     ("record", "sim.commands.record", "add_record_command", "sim"),
     ("demo", "sim.commands.demo", "add_demo_command", "sim"),
     ("trial", "sim.commands.trial", "add_trial_command", "sim"),
+    ("experiment", "sim.commands.experiment", "add_experiment_command", "sim"),
+    ("replay", "sim.commands.replay", "add_replay_command", "sim"),
 )
 
 

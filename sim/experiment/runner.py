@@ -1,0 +1,147 @@
+"""Run the experiment into a folder, resumably, and write what is written from it.
+
+DIR/experiment.json: the settings (scenario as run, protocol, laser, conditions,
+ablation); a rerun into DIR with the same settings resumes (finished trials are
+loaded, not run again), other settings are refused unless `overwrite` (which
+removes the earlier trials). DIR/trials/ID/: one folder per trial (`trials`).
+DIR/trials.csv (`itcm.report.write_trials`), DIR/table.md, table.csv and the
+figures (`itcm.report.write_report`), DIR/poses.png and DIR/films/ (`films`).
+
+Blocks (a participant's trials of one condition) are the unit of work, through
+`sim.experiment.executor.execute`; within a block the trials run in order, since
+whether a further repetition is needed depends on the outcome of the last.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import shutil
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from itcm.atomic import atomic_path
+from itcm.errors import InvalidSetting, ItcmError
+from itcm.report import TrialRow, read_trials, write_report, write_trials
+from sim.experiment.executor import execute
+from sim.experiment.protocol import Block, blocks
+from sim.experiment.trials import Setup, run_block
+
+SETTINGS_FILE = "experiment.json"
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What an experiment run gives back.
+
+    Attributes:
+        records: every trial's record, sorted by participant, order and index.
+        rows: their `TrialRow`s in the same order.
+        table_error: why no table was written ("" if it was).
+        sim_seconds: simulated time of all trials [s].
+    """
+
+    records: list[dict[str, Any]]
+    rows: list[TrialRow]
+    table_error: str
+    sim_seconds: float
+
+
+def settings_record(setup: Setup, extra: dict[str, Any]) -> dict[str, Any]:
+    """experiment.json's content: the setup's settings as plain JSON values."""
+    data = {
+        "scenario": dataclasses.asdict(setup.scenario),
+        "protocol": dataclasses.asdict(setup.protocol),
+        "laser": dataclasses.asdict(setup.laser),
+        "conditions": [dataclasses.asdict(c) for c in setup.conditions],
+        **extra,
+    }
+    return json.loads(json.dumps(data))
+
+
+def prepare(out: Path, settings: dict[str, Any], overwrite: bool) -> None:
+    """Make `out` ready: new, or an earlier run of the same settings (resume), or with
+    `overwrite` an earlier experiment of other settings (its trials removed).
+
+    Raises:
+        ItcmError: `out` holds something else, or other settings without `overwrite`.
+    """
+    marker = out / SETTINGS_FILE
+    if out.exists() and not marker.is_file():
+        if any(out.iterdir()):
+            raise ItcmError(f"{out} exists and holds no experiment ({SETTINGS_FILE}): not used")
+    elif marker.is_file():
+        try:
+            earlier = json.loads(marker.read_text())
+        except (OSError, ValueError) as err:
+            raise ItcmError(f"{marker}: unreadable ({err}); not resuming") from err
+        if earlier != settings:
+            if not overwrite:
+                changed = sorted(
+                    k for k in settings.keys() | earlier.keys() if settings.get(k) != earlier.get(k)
+                )
+                raise ItcmError(
+                    f"{out} holds an experiment with other settings ({', '.join(changed)}); "
+                    "pass --overwrite to replace it"
+                )
+            for earlier_output in ("trials", "films"):
+                shutil.rmtree(out / earlier_output, ignore_errors=True)
+    out.mkdir(parents=True, exist_ok=True)
+    with atomic_path(marker, ".json") as tmp:
+        tmp.write_text(json.dumps(settings, indent=1) + "\n")
+
+
+def _row(record: dict[str, Any]) -> TrialRow:
+    return TrialRow(**record["row"])
+
+
+def run_experiment(
+    setup: Setup,
+    extra: dict[str, Any],
+    workers: int = 1,
+    overwrite: bool = False,
+    progress: bool = True,
+    only: Sequence[Block] | None = None,
+) -> Outcome:
+    """Run (or resume) the experiment of `setup` into `setup.out`; write trials.csv and
+    Table 2 with its figures.
+
+    Args:
+        extra: further identity for experiment.json (the map's digest, the ablation).
+        workers: local processes (1: this one).
+        only: run just these blocks (an interrupted run, for tests); default all.
+    """
+    out = setup.out
+    prepare(out, settings_record(setup, extra), overwrite)
+    todo = list(only) if only is not None else blocks(setup.protocol)
+    p = setup.protocol
+    bar = tqdm(
+        total=len(todo) * (p.practice + p.repetitions),
+        unit="trial",
+        disable=not progress,
+        desc="experiment",
+    )
+    records: list[dict[str, Any]] = []
+    with bar:
+        for _, done in execute(functools.partial(run_block, setup), todo, workers):
+            records.extend(done)
+            bar.update(len(done))
+    records.sort(
+        key=lambda r: (r["row"]["participant"], r["row"]["order"], r["experiment"]["index"])
+    )
+    rows = [_row(r) for r in records]
+    csv_path = out / "trials.csv"
+    if csv_path.exists():
+        read_trials(csv_path)  # refuses to replace what is not a trials table
+    write_trials(rows, csv_path)
+    table_error = ""
+    try:
+        write_report(read_trials(csv_path), out, overwrite=True)
+    except InvalidSetting as err:
+        table_error = str(err)
+    return Outcome(records, rows, table_error, sum(float(r["sim_seconds"]) for r in records))

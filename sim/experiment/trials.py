@@ -1,0 +1,164 @@
+"""One trial of the experiment: place the robot, run `itcm trial`'s runner, score the bag.
+
+A trial's folder is that of `itcm trial` (trial.json, bag/) with, in trial.json,
+what the experiment adds: `experiment` (participant, condition, order, index,
+practice, the operator's repetition number, the seed, the condition's and the
+reached pose, the pose error), `row` (its `itcm.report.TrialRow`) and `replay`
+(the trial scenario as run, so `itcm replay` needs nothing else). trial.json is
+written last and atomically: a folder without it is an unfinished trial.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from itcm.atomic import atomic_path
+from itcm.errors import ItcmError
+from itcm.merge import BasePose
+from itcm.metrics import bag_metrics
+from itcm.report import TrialRow
+from itcm.settings import from_dict
+from sim.experiment.conditions import Condition
+from sim.experiment.positioning import place_robot
+from sim.experiment.protocol import Block, ProtocolSettings, laser_rng
+from sim.laser import LaserSettings
+from sim.operator.trial import TrialScenario, run_trial
+from sim.scene import SceneSettings
+
+PLACE_HEIGHT = 0.45
+"""The place position lies 0.45 cup heights above the table top: the cup's grasp
+height, as `sim.operator.trial.run_trial` measures tct from."""
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What every trial of one experiment shares (picklable, for the worker processes).
+
+    Attributes:
+        scenario: the trial scenario (with an ablation applied, if any).
+        protocol: the protocol; laser: the base laser.
+        conditions: the three conditions; out: the experiment's folder.
+    """
+
+    scenario: TrialScenario
+    protocol: ProtocolSettings
+    laser: LaserSettings
+    conditions: tuple[Condition, ...]
+    out: Path
+
+    def condition(self, name: str) -> Condition:
+        """The condition called `name`."""
+        return next(c for c in self.conditions if c.name == name)
+
+
+def place_in_base(scene: SceneSettings, pose: BasePose) -> np.ndarray:
+    """(3,) place position in `base_footprint` [m] with the base at `pose` (world)."""
+    p = np.array([*scene.place_xy, scene.table.height + scene.cup.height * PLACE_HEIGHT, 1.0])
+    return np.linalg.solve(pose.matrix(), p)[:3]
+
+
+def score_trial(record: dict[str, Any], bag: Path, scene: SceneSettings, pose: BasePose) -> dict:
+    """The metrics of a trial's bag (`itcm.metrics.bag_metrics`) as `TrialRow` fields.
+
+    A bag whose pen never moved has no SPARC or LDLJ: its metrics are NaN, the
+    failure says why.
+    """
+    try:
+        m = bag_metrics(bag, place_in_base(scene, pose)).as_dict()
+    except ItcmError as err:
+        nan = math.nan
+        m = dict.fromkeys(("csa", "cst", "sal", "ldlj"), nan) | {"failure": str(err)}
+        m |= dict.fromkeys(("tct", "approach_s", "transfer_s", "retreat_s"), None)
+        m["gripper_actions"] = 0
+    failure = record["failure"] or ""
+    if failure == "" and m["failure"]:
+        failure = f"bag: {m['failure']}"
+    m.pop("failure")
+    return {"success": failure == "", "failure": failure, **m}
+
+
+def run_one(setup: Setup, block: Block, j: int) -> dict[str, Any]:
+    """Run trial j of `block` (or load it if its folder holds a finished trial).
+
+    Returns:
+        The trial's record (trial.json's content).
+    """
+    folder = setup.out / "trials" / block.trial_id(j)
+    done = folder / "trial.json"
+    if done.is_file():
+        return json.loads(done.read_text())
+    if folder.exists():
+        shutil.rmtree(folder)  # an unfinished trial of an earlier run: its bag is partial
+    folder.mkdir(parents=True)
+    p = setup.protocol
+    n = block.repetition(p, j)
+    condition = setup.condition(block.condition)
+    placed = place_robot(
+        condition, setup.scenario.scene, setup.laser, laser_rng(p.seed, block.participant, n)
+    )
+    record = run_trial(setup.scenario, placed.pose, block.participant, n, p.seed, folder / "bag")
+    practice = j < p.practice
+    fields = score_trial(record, folder / "bag", setup.scenario.scene, placed.pose)
+    row = TrialRow(
+        participant=block.participant,
+        condition=block.condition,
+        order=block.order,
+        repetition=j if practice else j - p.practice,
+        practice=practice,
+        pose_error_m=placed.error_m,
+        pose_error_rad=placed.error_rad,
+        **fields,
+    )
+    record["pose"] = condition.slug
+    record["experiment"] = {
+        "participant": block.participant,
+        "condition": block.condition,
+        "order": block.order,
+        "index": j,
+        "practice": practice,
+        "repetition": n,
+        "seed": p.seed,
+        "condition_pose": dataclasses.asdict(condition),
+        "reached_pose": dataclasses.asdict(placed.pose),
+        "task_estimate": list(placed.task_estimate),
+        "pose_error_m": placed.error_m,
+        "pose_error_rad": placed.error_rad,
+    }
+    record["row"] = dataclasses.asdict(row)
+    record["replay"] = {"scenario": dataclasses.asdict(setup.scenario)}
+    with atomic_path(done, ".json") as tmp:
+        tmp.write_text(json.dumps(record, indent=1, allow_nan=True) + "\n")
+    return record
+
+
+def run_block(setup: Setup, block: Block) -> list[dict[str, Any]]:
+    """All trials of one block in order: the practice ones, then recorded ones until
+    `repetitions` succeeded or `max_failures` failed."""
+    p = setup.protocol
+    records, successes, failures, j = [], 0, 0, 0
+    while successes < p.repetitions and failures <= p.max_failures:
+        record = run_one(setup, block, j)
+        records.append(record)
+        if j >= p.practice:
+            if record["row"]["success"]:
+                successes += 1
+            else:
+                failures += 1
+        j += 1
+    return records
+
+
+def replay_inputs(record: dict[str, Any]) -> tuple[TrialScenario, BasePose, int, int, int]:
+    """(scenario, reached pose, participant, repetition n, seed) of a logged trial."""
+    e = record["experiment"]
+    scenario = from_dict(TrialScenario, record["replay"]["scenario"], "trial.json: replay.scenario")
+    pose = BasePose(**e["reached_pose"])
+    return scenario, pose, int(e["participant"]), int(e["repetition"]), int(e["seed"])
