@@ -1,0 +1,76 @@
+"""Ablations: which part each switches off, and their table."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from itcm.errors import InvalidSetting
+from itcm.report import TrialRow, read_trials, write_trials
+from itcm.stats import CONDITIONS, analyse
+from sim.experiment.ablations import FULL, ablate, ablation_table
+from sim.operator.trial import TrialScenario
+
+
+def test_each_ablation_switches_off_its_part_only():
+    s = TrialScenario()
+    assert ablate(s, FULL) == s
+    frames = ablate(s, "frames")
+    assert (
+        not frames.operator.frames.enabled and frames.operator.perception == s.operator.perception
+    )
+    seen = ablate(s, "perception").operator.perception
+    assert (
+        seen.across_sd == seen.along_sd == 0
+        and seen.shadow_gain == s.operator.perception.shadow_gain
+    )
+    wide = ablate(s, "workspace")
+    assert wide.master.workspace == pytest.approx(tuple(10 * w for w in s.master.workspace))
+    assert wide.operator == s.operator
+    with pytest.raises(InvalidSetting, match="clutch"):
+        ablate(s, "clutch")
+
+
+def _rows(shift: float) -> list[TrialRow]:
+    rng = np.random.default_rng(7)
+    rows = []
+    for k in range(5):
+        for o, c in enumerate(CONDITIONS):
+            for j in range(2):
+                tct = 20 + 5 * o * shift + rng.normal()
+                rows.append(
+                    TrialRow(
+                        k,
+                        c,
+                        o + 1,
+                        j,
+                        False,
+                        True,
+                        "",
+                        tct,
+                        1.0 + o + rng.random(),
+                        2.0 + rng.random(),
+                        -2.0 - rng.random(),
+                        -6.0,
+                        5.0,
+                        5.0,
+                        5.0,
+                        2,
+                        0.01,
+                        0.0,
+                    )
+                )
+    return rows
+
+
+def test_the_ablation_table_holds_each_variants_analysis(tmp_path):
+    paths = []
+    for name, shift in ((FULL, 1.0), ("frames", 0.0)):
+        write_trials(_rows(shift), tmp_path / f"{name}.csv")
+        paths.append((name, tmp_path / f"{name}.csv"))
+    text = ablation_table(paths)
+    for name, path in paths:
+        a = analyse(read_trials(path), "tct")
+        line = next(x for x in text.splitlines() if x.startswith(f"| {name} | task completion"))
+        assert f"{a.means['ITCM-low'].mean():.3g}" in line and f"{a.anova.p:.3f}" in line
+    assert text.count("| full |") == text.count("| frames |") == 4
