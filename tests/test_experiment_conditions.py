@@ -23,7 +23,7 @@ def test_conditions_come_from_the_plan_and_the_head_sees_both_markers(tmp_path):
     path = tiny_scenario(tmp_path)
     scenario = trial_scenario(str(path))
     itcm = load_map(ring_map_file(tmp_path))
-    _, task_map, conditions = pipeline_conditions(path, scenario, itcm)
+    _, _, conditions = pipeline_conditions(path, scenario, itcm)
     assert [c.name for c in conditions] == list(CONDITIONS)
     expert, high, low = conditions
     _, again = plan(itcm, load_task_settings(path))

@@ -34,7 +34,7 @@ def tiny(tmp_path_factory):
 
 
 def _setup(tiny, out, **protocol) -> Setup:
-    path, _, scenario, base, conditions = tiny
+    _, _, scenario, base, conditions = tiny
     p = ProtocolSettings(**{**base.__dict__, **protocol})
     return Setup(scenario, p, LaserSettings(), conditions, out)
 
