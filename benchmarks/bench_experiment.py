@@ -1,0 +1,74 @@
+"""The default experiment (6 participants × 3 conditions × (7 practice + 7 recorded)
+trials, failures retried) on 2 cores: wall time (target ≤ 10 min), simulated time,
+real-time factor, and its Table 2 as measured.
+
+Without `--map` a map is made first as the tests make one: a 6-minute recording
+(`itcm record --minutes 6 --shards 2`) and `itcm build` (its time is not counted).
+Smaller runs for a quick look: `--participants 4 --practice 1 --reps 1`.
+
+Run: `.venv/bin/python benchmarks/bench_experiment.py [--map MAP] [--out DIR] [--workers 2]`.
+Exits non-zero when the wall time exceeds the target.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from itcm.cli import main
+
+TARGET_S = 600.0  # issue 10's Bench: ≤ 10 min on 2 cores
+
+
+def _map(folder: Path) -> Path:
+    rec, built = folder / "rec", folder / "map.itcm.npz"
+    assert main(["record", "--minutes", "6", "--shards", "2", "--out", str(rec)]) == 0
+    assert main(["build", str(rec), "--out", str(built)]) == 0
+    return built
+
+
+def run() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--map", help="ITCM to plan the conditions on (default: record and build)")
+    p.add_argument("--out", help="experiment folder (default: a temporary one)")
+    p.add_argument("--workers", default="2")
+    p.add_argument("--participants", default="6")
+    p.add_argument("--practice", default="7")
+    p.add_argument("--reps", default="7")
+    args = p.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        map_path = args.map or str(_map(Path(tmp)))
+        out = Path(args.out or Path(tmp) / "experiment")
+        wall = time.perf_counter()
+        code = main(
+            [
+                "experiment",
+                "--map",
+                map_path,
+                "--out",
+                str(out),
+                "--workers",
+                args.workers,
+                "--participants",
+                args.participants,
+                "--practice",
+                args.practice,
+                "--reps",
+                args.reps,
+                "--no-films",
+            ]
+        )
+        wall = time.perf_counter() - wall
+        if code != 0:
+            return code
+        table = out / "table.md"
+        print(table.read_text() if table.exists() else "no table (see the line above)")
+    print(f"wall {wall:.0f} s (target ≤ {TARGET_S:.0f} s) with {args.workers} workers")
+    return 0 if wall <= TARGET_S else 1
+
+
+if __name__ == "__main__":
+    sys.exit(run())
