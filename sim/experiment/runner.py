@@ -64,6 +64,11 @@ def settings_record(setup: Setup, extra: dict[str, Any]) -> dict[str, Any]:
     return json.loads(json.dumps(data))
 
 
+def _canonical(value: Any) -> str:
+    """JSON text of `value` with sorted keys (NaN compares equal to NaN as text)."""
+    return json.dumps(value, sort_keys=True)
+
+
 def prepare(out: Path, settings: dict[str, Any], overwrite: bool) -> None:
     """Make `out` ready: new, or an earlier run of the same settings (resume), or with
     `overwrite` an earlier experiment of other settings (its trials removed).
@@ -80,10 +85,12 @@ def prepare(out: Path, settings: dict[str, Any], overwrite: bool) -> None:
             earlier = json.loads(marker.read_text())
         except (OSError, ValueError) as err:
             raise ItcmError(f"{marker}: unreadable ({err}); not resuming") from err
-        if earlier != settings:
+        if _canonical(earlier) != _canonical(settings):
             if not overwrite:
                 changed = sorted(
-                    k for k in settings.keys() | earlier.keys() if settings.get(k) != earlier.get(k)
+                    k
+                    for k in settings.keys() | earlier.keys()
+                    if _canonical(settings.get(k)) != _canonical(earlier.get(k))
                 )
                 raise ItcmError(
                     f"{out} holds an experiment with other settings ({', '.join(changed)}); "
