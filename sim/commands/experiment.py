@@ -19,6 +19,7 @@ from pathlib import Path
 from itcm.errors import InvalidSetting
 from itcm.mapfile import load_map
 from itcm.settings import from_dict, load_toml
+from itcm.stats import CONDITIONS
 from sim.commands.trial import trial_scenario
 from sim.experiment.ablations import ABLATIONS, FULL, ablate, write_ablation_table
 from sim.experiment.conditions import pipeline_conditions
@@ -76,9 +77,15 @@ def _summary(out: Path, outcome: Outcome, wall: float) -> str:
     recorded = [r for r in outcome.rows if not r.practice]
     failed = sum(not r.success for r in recorded)
     table = "table.md" if not outcome.table_error else f"no table ({outcome.table_error})"
+    per_condition = ", ".join(
+        f"{c} {sum(r.success for r in recorded if r.condition == c)}/"
+        f"{sum(r.condition == c for r in recorded)}"
+        for c in CONDITIONS
+    )
     return (
         f"{out}: {len(outcome.rows)} trials ({len(recorded)} recorded, {failed} of them "
-        f"failed); {outcome.sim_seconds:.0f} s simulated in {wall:.0f} s "
+        f"failed; recorded successes {per_condition}); "
+        f"{outcome.sim_seconds:.0f} s simulated in {wall:.0f} s "
         f"(real-time factor {outcome.sim_seconds / max(wall, 1e-9):.2f}); {table}"
     )
 
