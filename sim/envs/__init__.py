@@ -1,0 +1,21 @@
+"""The pick-and-place as Gymnasium environments (registered when `sim` is imported).
+
+`gymnasium.make("itcm/PickPlace-v0", base_pose=..., render_mode=...)`: the pen's
+increments; `itcm/PickPlaceGoal-v0`: the TCP goal's; `itcm/PickPlacePrivileged-v0`:
+the pen's, with the cup's pose observed. `OperatorPolicy`: the simulated participant.
+"""
+
+from sim.envs.pick_place import EnvSettings, PenOperator, PickPlaceEnv
+from sim.envs.policy import OperatorPolicy, operator_policy
+from sim.envs.registration import VARIANTS, register_envs
+
+register_envs()
+
+__all__ = [
+    "VARIANTS",
+    "EnvSettings",
+    "OperatorPolicy",
+    "PenOperator",
+    "PickPlaceEnv",
+    "operator_policy",
+]
