@@ -28,6 +28,7 @@ BUILTIN_COMMANDS: tuple[tuple[str, str, str, str | None], ...] = (
     ("record", "sim.commands.record", "add_record_command", "sim"),
     ("demo", "sim.commands.demo", "add_demo_command", "sim"),
     ("trial", "sim.commands.trial", "add_trial_command", "sim"),
+    ("evaluate", "sim.commands.evaluate", "add_evaluate_command", "sim"),
 )
 
 

@@ -87,7 +87,7 @@ def run_episode(env: gym.Env, factory: PolicyFactory, seed: int) -> Episode:
     while True:
         action = policy(obs)
         pen.append(obs["pen"])
-        buttons.append(np.append(obs["buttons"][:1], action[6] > 0))
+        buttons.append((action[7] > 0, action[6] > 0))
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
         tcp_t.append(info["time"])
@@ -133,9 +133,6 @@ def summary(episodes: list[Episode]) -> dict[str, Any]:
     }
     for key in ("tct", "csa", "cst", "sal"):
         values = [e.metrics[key] for e in ok if e.metrics and e.metrics[key] is not None]
-        out[key] = (
-            {"mean": float(np.mean(values)), "sd": float(np.std(values, ddof=1)) if len(values) > 1 else 0.0}
-            if values
-            else None
-        )
+        sd = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+        out[key] = {"mean": float(np.mean(values)), "sd": sd} if values else None
     return out

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -87,19 +87,19 @@ class PenOperator:
     """The `sim.teleop.Operator` of the environment: holds the pen where the action put it.
 
     It acts once per control period (`update_hz` = the control rate) and returns
-    that pen pose, coupled, with the gripper button as set, for every master sample of
-    the period (a zero-order hold).
+    that pen pose and those buttons for every master sample of the period (a
+    zero-order hold).
 
     Attributes:
         position: (3,) pen position in the master frame [m].
         rpy: (3,) pen roll, pitch, yaw [rad].
-        gripper: the gripper button is held.
+        coupled: the coupling (clutch) button is held; gripper: the gripper button.
     """
 
     def __init__(self, update_hz: float, position: np.ndarray, rpy: np.ndarray) -> None:
         self.update_hz = update_hz
         self.position, self.rpy = np.array(position, float), np.array(rpy, float)
-        self.gripper = False
+        self.coupled = self.gripper = False
 
     @property
     def finished(self) -> bool:
@@ -111,7 +111,7 @@ class PenOperator:
             t=np.asarray(t, float),
             position=np.tile(self.position, (n, 1)),
             rpy=np.tile(self.rpy, (n, 1)),
-            coupled=np.ones(n, bool),
+            coupled=np.full(n, self.coupled),
             gripper=np.full(n, self.gripper),
         )
 
@@ -172,11 +172,13 @@ class PickPlaceEnv(gym.Env):
         map_path: the ITCM (.itcm.npz) for "itcm-high" / "itcm-low".
         scenario: scenario TOML of `itcm trial` (default `scenarios/operator.toml`).
         render_mode: None or "rgb_array" (the head camera, `settings.image` in size).
-        control: "pen" — action (7,) in [−1, 1]: pen translation (3,) × `pen_step`,
-            pen rotation vector (3,) × `rot_step` in the master frame, gripper button
-            (held when > 0); the master scales the pen as for a participant. "goal" —
-            the same on the TCP goal in `base_footprint`: translation × `pen_step` ×
-            the scenario master's scale, rotation × `rot_step`.
+        control: "pen" — action (8,) in [−1, 1]: pen translation (3,) × `pen_step`,
+            pen rotation vector (3,) × `rot_step` in the master frame, the gripper
+            button and the coupling (clutch) button (each held when > 0); the master
+            scales the pen and clutches as for a participant (uncoupled, the slave
+            holds its goal). "goal" — the same on the TCP goal in `base_footprint`:
+            translation × `pen_step` × the scenario master's scale, rotation ×
+            `rot_step`.
         privileged: add the cup's pose (`cup_pose`) to the observation.
         image: add the head-camera image (`image`) to the observation.
         settings: `EnvSettings`.
@@ -186,7 +188,7 @@ class PickPlaceEnv(gym.Env):
         tcp_pose: (7,) TCP in `base_footprint` (position, quaternion).
         pen: (6,) pen position [m] and roll, pitch, yaw [rad] (master frame; in the
             goal variant the TCP goal in `base_footprint`).
-        buttons: (2,) int8 coupled (always: the pen is held coupled), gripper.
+        buttons: (2,) int8 coupled, gripper.
         pen_force: (3,) force rendered at the pen [N] (master frame).
         achieved_goal: (3,) cup position [m]; desired_goal: (3,) place position [m].
         image: (H, W, 3) uint8 head camera (with `image`).
@@ -197,7 +199,7 @@ class PickPlaceEnv(gym.Env):
     (the cup fell or left the reach); `TimeLimit` truncates it at the trial's limit.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 50}
 
     def __init__(
         self,
@@ -232,7 +234,7 @@ class PickPlaceEnv(gym.Env):
         )
         place_world = np.array([*s.place_xy, s.table.height + s.cup.height * 0.45, 1.0])
         self.place = np.linalg.solve(self.physics.base_pose(), place_world)[:3]
-        self.action_space = spaces.Box(-1.0, 1.0, (7,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (8,), np.float32)
         self.observation_space = self._observation_space()
         self.loop: TeleopLoop | None = None
         self.operator: PenOperator | None = None
@@ -266,7 +268,7 @@ class PickPlaceEnv(gym.Env):
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Home the robot at the base pose, the cup on the pick marker within
         `cup_jitter` (drawn from `np_random`), the head between the markers; the pen
-        coupled at the workspace centre (goal variant: at the TCP)."""
+        uncoupled at the workspace centre (goal variant: at the TCP)."""
         super().reset(seed=seed)
         p = self.physics
         p.reset()
@@ -293,8 +295,8 @@ class PickPlaceEnv(gym.Env):
         if self.loop is None or self.operator is None:
             raise InvalidSetting("call reset() before step()")
         a = np.asarray(action, float).reshape(-1)
-        if a.shape != (7,) or not np.isfinite(a).all():
-            raise InvalidSetting(f"action must be 7 finite numbers, got {action!r}")
+        if a.shape != (8,) or not np.isfinite(a).all():
+            raise InvalidSetting(f"action must be 8 finite numbers, got {action!r}")
         a = np.clip(a, -1.0, 1.0)
         op = self.operator
         rot = Rotation.from_rotvec(a[3:6] * self.settings.rot_step) * Rotation.from_euler(
@@ -303,7 +305,8 @@ class PickPlaceEnv(gym.Env):
         position, rpy = self.master.clamp(
             op.position + a[:3] * self.step_size, rot.as_euler("ZYX")[::-1]
         )
-        op.position, op.rpy, op.gripper = position, rpy, bool(a[6] > 0)
+        op.position, op.rpy = position, rpy
+        op.gripper, op.coupled = bool(a[6] > 0), bool(a[7] > 0)
         self._grasped = self._grasped or op.gripper
         self.loop.update()
         obs = self._observation()
@@ -343,7 +346,8 @@ class PickPlaceEnv(gym.Env):
         """What a human operator perceives now: the master, the head camera's
         segmentation (`CameraFrame.rgb` empty, as in `itcm trial`) and the truth."""
         loop = self._running()
-        return Percept(loop.time, loop.master_state(), segmentation_frame(self.physics), loop.truth())
+        frame = segmentation_frame(self.physics)
+        return Percept(loop.time, loop.master_state(), frame, loop.truth())
 
     # -- internals ---------------------------------------------------------------
     def _running(self) -> TeleopLoop:
@@ -360,7 +364,7 @@ class PickPlaceEnv(gym.Env):
             "joint_vel": p.joint_velocities(),
             "tcp_pose": pose7(truth.T_base_tcp),
             "pen": np.concatenate([op.position, op.rpy]),
-            "buttons": np.array([True, op.gripper], np.int8),
+            "buttons": np.array([op.coupled, op.gripper], np.int8),
             "pen_force": master.force_m,
             "achieved_goal": truth.T_base_cup[:3, 3].copy(),
             "desired_goal": self.place.copy(),
@@ -401,4 +405,3 @@ class PickPlaceEnv(gym.Env):
             "failure": -self.settings.failure_penalty if failure else 0.0,
         }
         return info
-

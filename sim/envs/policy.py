@@ -5,7 +5,7 @@ the head camera's segmentation and decides every 1 / `update_hz` s) and turns th
 pen samples it gives into the environment's actions: per control period the pen
 increment from where the pen is (the observation's `pen`) to the operator's pen
 sample at the start of the period, normalised by the environment's steps, and its
-gripper button. The master maps that sample as it maps the participant's in
+gripper and coupling buttons. The master maps that sample as it maps the participant's in
 `itcm trial`, so the goals are the trial's.
 
 A policy here is anything called once per step with the observation and returning
@@ -64,7 +64,7 @@ class OperatorPolicy:
         self._k = 0
 
     def __call__(self, observation: dict[str, np.ndarray]) -> np.ndarray:
-        """The action (7,) of this step."""
+        """The action (8,) of this step."""
         env, loop = self.env, self.env.loop
         if self._k % self.periods_per_update == 0:
             n, per = self.periods_per_update, self.samples
@@ -78,7 +78,8 @@ class OperatorPolicy:
         R_now = Rotation.from_euler("ZYX", pen[5:2:-1])
         R_want = Rotation.from_euler("ZYX", w.rpy[j, ::-1])
         turn = (R_want * R_now.inv()).as_rotvec() / env.settings.rot_step
-        action = np.concatenate([move, turn, [1.0 if w.gripper[j] else -1.0]])
+        buttons = np.where([w.gripper[j], w.coupled[j]], 1.0, -1.0)
+        action = np.concatenate([move, turn, buttons])
         if np.abs(action[:6]).max() > 1.0 + 1e-9:
             self.clipped += 1
         return np.clip(action, -1.0, 1.0).astype(np.float32)
