@@ -2,7 +2,8 @@
 
 POLICY is `module:callable`, a factory `f(env, seed)` returning the policy
 (`policy(observation) -> action`), e.g. `sim.envs:operator_policy`, the simulated
-participant of `itcm trial`. Episode i is reset with seed `--seed` + i. Prints the
+participant of `itcm trial`. Episode i is reset with seed `--seed` + i; the time
+limit is the scenario's `[trial] max_seconds`. Prints the
 summary (success rate, failures, mean and SD of tct, csa, cst, sal over the
 successes) as JSON; with --out also writes it and every episode there.
 """
@@ -17,6 +18,7 @@ import gymnasium as gym
 
 from itcm.atomic import atomic_path
 from itcm.errors import InvalidSetting, ItcmError
+from sim.commands.trial import trial_scenario
 from sim.envs.evaluation import load_policy, run_episode, summary
 from sim.envs.pick_place import DEFAULT_SCENARIO
 from sim.envs.registration import VARIANTS
@@ -46,7 +48,15 @@ def _evaluate(args: argparse.Namespace) -> int:
     if out is not None:
         _check_out(out, args.overwrite)
     factory = load_policy(args.policy)
-    env = gym.make(args.env, base_pose=args.pose, map_path=args.map, scenario=args.scenario)
+    scenario = trial_scenario(args.scenario)
+    limit = round(scenario.trial.max_seconds * scenario.controller.rate_hz)
+    env = gym.make(
+        args.env,
+        max_episode_steps=limit,
+        base_pose=args.pose,
+        map_path=args.map,
+        scenario=args.scenario,
+    )
     try:
         episodes = [run_episode(env, factory, args.seed + i) for i in range(args.episodes)]
     finally:
