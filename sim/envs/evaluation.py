@@ -3,8 +3,8 @@
 A policy is given as a factory `f(env, seed) -> policy`, called after each episode's
 `reset(seed=seed)`; `policy(observation) -> action` is then called once per step. A
 policy may say it is done (a true `finished` attribute, as `OperatorPolicy` when the
-operator has uncoupled or given up): the episode ends there, failed unless the last
-step was a success.
+operator has uncoupled or given up; its `gave_up` then says why): the episode ends
+there, failed unless the last step was a success.
 
 The experiment's metrics (`itcm.metrics.trial_metrics`: tct, csa, cst, sal) come from
 the pen as the master sampled it once per control period (the sample each goal is
@@ -51,7 +51,7 @@ class Episode:
         seed: the reset's seed.
         success: the cup was placed and the TCP retreated.
         failure: why not ("" on success): the environment's reason, "time limit", or
-            "policy finished".
+            "policy finished" (with the policy's `gave_up` reason in brackets).
         steps: environment steps; seconds: simulated time [s].
         metrics: `TrialMetrics.as_dict()` of the pen and TCP, or None when the pen did
             not move (SPARC undefined).
@@ -97,7 +97,8 @@ def run_episode(env: gym.Env, factory: PolicyFactory, seed: int) -> Episode:
             failure = "" if success else info["failure"] or "time limit"
             break
         if getattr(policy, "finished", False):
-            failure = "policy finished"
+            reason = getattr(policy, "gave_up", None)
+            failure = f"policy finished ({reason})" if reason else "policy finished"
             break
     b = np.asarray(buttons, bool)
     pen_a = np.asarray(pen)

@@ -40,6 +40,9 @@ DEFAULT_SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "operator
 """The scenario of `itcm trial` (scene, master, controller, operator, trial limits)."""
 
 CUP_JOINT = "cup_free"
+REACH_PUSH = 0.02
+"""The cup left the reach when pushed beyond `TrialSettings.reach`, or this far [m]
+beyond where it stood if that was already further (as `itcm trial` judges)."""
 CONTROLS = ("pen", "goal")
 
 
@@ -196,7 +199,9 @@ class PickPlaceEnv(gym.Env):
 
     The episode terminates on success (the cup released, upright inside the place
     circle, the TCP `retreat_distance` from the place position: tct's end) or failure
-    (the cup fell or left the reach); `TimeLimit` truncates it at the trial's limit.
+    (the cup fell or was pushed out of reach); `TimeLimit` truncates it at the trial's
+    limit. Unlike `itcm trial`, which judges the cup where the operator left it, the
+    episode ends at the first retreat from a successful place.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 50}
@@ -239,6 +244,7 @@ class PickPlaceEnv(gym.Env):
         self.loop: TeleopLoop | None = None
         self.operator: PenOperator | None = None
         self._grasped = False
+        self._cup_start = 0.0
 
     def _observation_space(self) -> spaces.Dict:
         def box(n: int) -> spaces.Box:
@@ -286,6 +292,7 @@ class PickPlaceEnv(gym.Env):
             self.operator = PenOperator(rate, T[:3, 3], rpy_of(T[:3, :3]))
         self.loop = TeleopLoop(self.operator, self.master, self.slave, (), LoopSettings())
         self._grasped = False
+        self._cup_start = float(np.linalg.norm(p.in_base(p.cup_pose())[:2, 3]))
         obs = self._observation()
         return obs, self._info(obs, None)
 
@@ -381,7 +388,7 @@ class PickPlaceEnv(gym.Env):
         cup = self.physics.in_base(self.physics.cup_pose())
         if math.degrees(math.acos(np.clip(cup[2, 2], -1, 1))) > t.fallen_tilt_deg:
             return "cup fell"
-        if np.linalg.norm(cup[:2, 3]) > t.reach:
+        if np.linalg.norm(cup[:2, 3]) > max(t.reach, self._cup_start + REACH_PUSH):
             return "cup out of reach"
         return None
 

@@ -89,6 +89,11 @@ class OperatorPolicy:
         """The operator has uncoupled (done) or given up."""
         return self.operator.finished
 
+    @property
+    def gave_up(self) -> str | None:
+        """Why the operator gave up, if it did."""
+        return self.operator.outcome.gave_up
+
 
 def operator_policy(env: object, seed: int) -> OperatorPolicy:
     """`itcm evaluate`'s factory form of `OperatorPolicy` (participant 0, repetition 1)."""
