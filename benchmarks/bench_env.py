@@ -28,14 +28,15 @@ from sim.envs.evaluation import run_episode, summary
 
 ENV_ID = "itcm/PickPlace-v0"
 STEPS = 500
+IMAGE_STEPS = 50  # software GL renders a 320×240 frame in tens of ms
 TARGET_STEPS_PER_S = 2000.0
 TARGET_HIGH_SUCCESS = 0.90
 
 
 def _make(image: bool):
     def make() -> gym.Env:
-
-        return gym.make(ENV_ID, image=image)
+        # "module:id": a spawned or forkserver worker imports sim.envs, which registers
+        return gym.make(f"sim.envs:{ENV_ID}", image=image)
 
     return make
 
@@ -44,35 +45,40 @@ def single_rate(image: bool) -> float:
     env = _make(image)()
     env.reset(seed=0)
     env.action_space.seed(0)
+    steps = IMAGE_STEPS if image else STEPS
     t = time.perf_counter()
-    for _ in range(STEPS):
+    for _ in range(steps):
         env.step(env.action_space.sample())
-    rate = STEPS / (time.perf_counter() - t)
+    rate = steps / (time.perf_counter() - t)
     env.close()
     return rate
 
 
 def vector_rate(image: bool, n: int = 2) -> float:
-    envs = gym.vector.AsyncVectorEnv([_make(image) for _ in range(n)])
+    # forkserver: a worker forked from a process that has rendered inherits its GL state
+    envs = gym.vector.AsyncVectorEnv([_make(image) for _ in range(n)], context="forkserver")
     envs.reset(seed=0)
     envs.action_space.seed(0)
+    steps = IMAGE_STEPS if image else STEPS
     t = time.perf_counter()
-    for _ in range(STEPS):
+    for _ in range(steps):
         envs.step(envs.action_space.sample())
-    rate = n * STEPS / (time.perf_counter() - t)
+    rate = n * steps / (time.perf_counter() - t)
     envs.close()
     return rate
 
 
 def speed() -> bool:
-    rates = {
-        "one process, no image": single_rate(False),
-        "one process, 320×240 image": single_rate(True),
-        "AsyncVectorEnv ×2, no image": vector_rate(False),
-        "AsyncVectorEnv ×2, 320×240 image": vector_rate(True),
+    runs = {
+        "one process, no image": lambda: single_rate(False),
+        "one process, 320×240 image": lambda: single_rate(True),
+        "AsyncVectorEnv ×2, no image": lambda: vector_rate(False),
+        "AsyncVectorEnv ×2, 320×240 image": lambda: vector_rate(True),
     }
-    for name, rate in rates.items():
-        print(f"{name:34s} {rate:8.0f} env steps/s")
+    rates = {}
+    for name, run in runs.items():
+        rates[name] = run()
+        print(f"{name:34s} {rates[name]:8.0f} env steps/s", flush=True)
     ok = rates["one process, no image"] >= TARGET_STEPS_PER_S
     verdict = "met" if ok else "MISSED"
     print(f"target ≥ {TARGET_STEPS_PER_S:.0f} steps/s without rendering: {verdict}")
@@ -88,12 +94,14 @@ def success(map_path: str, episodes: int, poses: list[str]) -> bool:
         for seed in range(episodes):
             eps.append(run_episode(env, operator_policy, seed))
             e = eps[-1]
-            print(f"  {pose} seed {seed}: {'success' if e.success else e.failure}", flush=True)
+            verdict = "success" if e.success else e.failure + (", cup placed" if e.placed else "")
+            print(f"  {pose} seed {seed}: {verdict}", flush=True)
         env.close()
         s = summary(eps)
         rates[pose] = s["success_rate"]
         print(
             f"{pose:10s} success {s['successes']}/{episodes} = {100 * s['success_rate']:.0f} %; "
+            f"cup placed at the end (itcm trial's success) {100 * s['placed_rate']:.0f} %; "
             f"failures {json.dumps(s['failures'], ensure_ascii=False)}; "
             f"tct {s['tct']}; {time.perf_counter() - wall:.0f} s wall",
             flush=True,

@@ -149,13 +149,15 @@ def test_success_after_release_inside_the_circle_and_failure_when_the_cup_falls(
     p.data.qpos[adr : adr + 2] = s.place_xy
     p.forward()
     _, reward, terminated, truncated, info = env.step(_action(coupled=False))
-    assert info["is_success"] and terminated and not truncated and reward == 0.0
+    assert info["is_success"] and info["placed"] and terminated and not truncated
+    assert reward == 0.0
     assert info["tcp_to_place"] >= env.scenario.trial.retreat_distance
     env.reset(seed=0)
     p.data.qpos[adr + 3 : adr + 7] = [math.cos(math.pi / 4), math.sin(math.pi / 4), 0, 0]
     p.forward()
     _, reward, terminated, _, info = env.step(_action(coupled=False))
-    assert terminated and info["failure"] == "cup fell" and not info["is_success"]
+    assert terminated and info["failure"] == "cup fell"
+    assert not (info["is_success"] or info["placed"])
     assert reward == -2.0 and info["reward_terms"] == {"place": -1.0, "failure": -1.0}
 
 

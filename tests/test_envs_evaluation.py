@@ -70,12 +70,13 @@ def test_summary_counts_successes_and_failures():
     from sim.envs.evaluation import Episode
 
     eps = [
-        Episode(0, True, "", 10, 0.2, {"tct": 2.0, "csa": 1.0, "cst": 0.5, "sal": -3.0}),
-        Episode(1, True, "", 10, 0.2, {"tct": 4.0, "csa": 3.0, "cst": 0.7, "sal": -5.0}),
-        Episode(2, False, "cup fell", 10, 0.2, None),
+        Episode(0, True, True, "", 10, 0.2, {"tct": 2.0, "csa": 1.0, "cst": 0.5, "sal": -3.0}),
+        Episode(1, True, True, "", 10, 0.2, {"tct": 4.0, "csa": 3.0, "cst": 0.7, "sal": -5.0}),
+        Episode(2, False, False, "cup fell", 10, 0.2, None),
     ]
     s = summary(eps)
     assert s["success_rate"] == pytest.approx(2 / 3) and s["failures"] == {"cup fell": 1}
+    assert s["placed_rate"] == pytest.approx(2 / 3)
     assert s["tct"] == {"mean": 3.0, "sd": pytest.approx(np.sqrt(2.0))}
 
 

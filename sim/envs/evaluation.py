@@ -49,7 +49,10 @@ class Episode:
 
     Attributes:
         seed: the reset's seed.
-        success: the cup was placed and the TCP retreated.
+        success: the cup was placed and the TCP retreated (the environment's success).
+        placed: at the end the cup stood released and upright inside the place circle,
+            retreat or not (`itcm trial`'s success, which judges the cup where the
+            operator left it).
         failure: why not ("" on success): the environment's reason, "time limit", or
             "policy finished" (with the policy's `gave_up` reason in brackets).
         steps: environment steps; seconds: simulated time [s].
@@ -59,6 +62,7 @@ class Episode:
 
     seed: int
     success: bool
+    placed: bool
     failure: str
     steps: int
     seconds: float
@@ -68,6 +72,7 @@ class Episode:
         return {
             "seed": self.seed,
             "success": self.success,
+            "placed": self.placed,
             "failure": self.failure,
             "steps": self.steps,
             "seconds": self.seconds,
@@ -114,11 +119,12 @@ def run_episode(env: gym.Env, factory: PolicyFactory, seed: int) -> Episode:
         metrics = trial_metrics(master, np.asarray(tcp_t), np.asarray(tcp_d)).as_dict()
     except InvalidSetting:
         metrics = None
-    return Episode(seed, success, failure, steps, steps * dt, metrics)
+    return Episode(seed, success, bool(info["placed"]), failure, steps, steps * dt, metrics)
 
 
 def summary(episodes: list[Episode]) -> dict[str, Any]:
-    """Success rate, failure counts and the mean and SD of each metric over the
+    """Success rate, the rate of episodes ending with the cup placed, failure counts and
+    the mean and SD of each metric over the
     successful episodes (None when there are none)."""
     n = len(episodes)
     ok = [e for e in episodes if e.success]
@@ -130,6 +136,7 @@ def summary(episodes: list[Episode]) -> dict[str, Any]:
         "episodes": n,
         "successes": len(ok),
         "success_rate": len(ok) / n if n else math.nan,
+        "placed_rate": sum(e.placed for e in episodes) / n if n else math.nan,
         "failures": failures,
     }
     for key in ("tct", "csa", "cst", "sal"):

@@ -396,10 +396,13 @@ class PickPlaceEnv(gym.Env):
         t = self.scenario.trial
         cup_off = float(np.linalg.norm(obs["achieved_goal"][:2] - obs["desired_goal"][:2]))
         retreat = float(np.linalg.norm(obs["tcp_pose"][:3] - self.place))
-        placed = self._grasped and not self.operator.gripper and cup_off <= t.circle_radius
-        success = failure is None and placed and retreat >= t.retreat_distance
+        placed = failure is None and (
+            self._grasped and not self.operator.gripper and cup_off <= t.circle_radius
+        )
+        success = placed and retreat >= t.retreat_distance
         info: dict[str, Any] = {
             "is_success": bool(success),
+            "placed": bool(placed),
             "failure": failure,
             "time": self._running().time,
             "cup_to_place": cup_off,
