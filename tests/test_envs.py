@@ -12,8 +12,16 @@ from gymnasium.utils.env_checker import check_env
 
 import sim  # noqa: F401  (registers the environments)
 from itcm.errors import InvalidSetting
+from itcm.mapfile import save_map
+from itcm.merge import plan
+from itcm.robot import TiagoKinematics
+from itcm.task import load_task_settings
 from sim.envs import VARIANTS, EnvSettings, PickPlaceEnv
+from sim.envs.pick_place import DEFAULT_SCENARIO
 from sim.envs.registration import MAX_EPISODE_STEPS
+from tests.maps import level_map, ring_cells
+
+ROBOT_HASH = TiagoKinematics().model_hash
 
 
 @pytest.fixture(scope="module")
@@ -176,6 +184,19 @@ def test_base_pose_as_a_tuple_and_bad_input():
         e = PickPlaceEnv()
         e.reset(seed=0)
         e.step(np.full(8, np.nan))
+
+
+def test_itcm_poses_are_those_itcm_plan_gives_for_the_scenario_task(tmp_path):
+    cells, r, off = ring_cells()
+    itcm = level_map(cells, 1.0 - (r - 0.45) * 2 - 0.1 * np.abs(off), 0.05, ROBOT_HASH)
+    save_map(itcm, tmp_path / "ring.npz")
+    _, task_map = plan(itcm, load_task_settings(DEFAULT_SCENARIO))
+    for name, want in (("itcm-high", task_map.best_world), ("itcm-low", task_map.worst_world)):
+        e = PickPlaceEnv(base_pose=name, map_path=str(tmp_path / "ring.npz"))
+        assert e.base_pose == want and e.physics.settings.lift == want.lift
+        T = e.physics.base_pose()
+        np.testing.assert_allclose(T[:2, 3], [want.x, want.y], atol=1e-9)
+        e.close()
 
 
 def test_async_vector_env_over_two():
