@@ -206,3 +206,16 @@ def test_async_vector_env_over_two():
     obs, reward, *_ = envs.step(np.tile(_action(move=(1, 0, 0)), (2, 1)))
     assert obs["joint_pos"].shape == (2, 17) and reward.shape == (2,)
     envs.close()
+
+
+def test_pose7_quaternion_is_scipys_canonical_one():
+    from scipy.spatial.transform import Rotation
+
+    from sim.envs.pick_place import pose7
+
+    for R in Rotation.random(20, random_state=1).as_matrix():
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, [0.1, -0.2, 0.3]
+        q = pose7(T)
+        np.testing.assert_allclose(q[:3], [0.1, -0.2, 0.3])
+        np.testing.assert_allclose(q[3:], Rotation.from_matrix(R).as_quat(canonical=True), atol=1e-9)

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 from gymnasium import spaces
 from scipy.spatial.transform import Rotation
@@ -140,9 +141,14 @@ def rpy_of(R: np.ndarray) -> np.ndarray:
 
 
 def pose7(T: np.ndarray) -> np.ndarray:
-    """(7,) position [m] and unit quaternion (x, y, z, w), w ≥ 0, of a pose (4, 4)."""
-    q = Rotation.from_matrix(T[:3, :3]).as_quat(canonical=True)
-    return np.concatenate([T[:3, 3], q])
+    """(7,) position [m] and unit quaternion (x, y, z, w), w ≥ 0, of a pose (4, 4).
+
+    MuJoCo's `mju_mat2Quat` rather than scipy's `Rotation`: it is called twice per
+    step and costs a fraction of building a `Rotation`."""
+    wxyz = np.empty(4)
+    mujoco.mju_mat2Quat(wxyz, np.ascontiguousarray(T[:3, :3]).reshape(9))
+    q = np.roll(wxyz, -1)
+    return np.concatenate([T[:3, 3], -q if q[3] < 0 else q])
 
 
 def base_pose_of(
@@ -344,8 +350,10 @@ class PickPlaceEnv(gym.Env):
             place = -(d > self.scenario.trial.circle_radius).astype(float)
         else:
             place = -d
-        infos = np.asarray(info, dtype=object)
-        failed = np.vectorize(lambda i: bool(i.get("failure")), otypes=[bool])(infos)
+        if isinstance(info, dict):
+            failed = bool(info.get("failure"))
+        else:
+            failed = np.array([bool(i.get("failure")) for i in np.ravel(info)]).reshape(d.shape)
         return place - self.settings.failure_penalty * failed
 
     # -- what the operator sees --------------------------------------------------
