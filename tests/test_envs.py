@@ -218,4 +218,5 @@ def test_pose7_quaternion_is_scipys_canonical_one():
         T[:3, :3], T[:3, 3] = R, [0.1, -0.2, 0.3]
         q = pose7(T)
         np.testing.assert_allclose(q[:3], [0.1, -0.2, 0.3])
-        np.testing.assert_allclose(q[3:], Rotation.from_matrix(R).as_quat(canonical=True), atol=1e-9)
+        want = Rotation.from_matrix(R).as_quat(canonical=True)
+        np.testing.assert_allclose(q[3:], want, atol=1e-9)
