@@ -243,6 +243,7 @@ class PickPlaceEnv(gym.Env):
         self._look = np.array(
             [(s.pick_xy[0] + s.place_xy[0]) / 2, (s.pick_xy[1] + s.place_xy[1]) / 2, s.table.height]
         )
+        # the place position as `itcm trial` takes it: the cup's grasp height over the marker
         place_world = np.array([*s.place_xy, s.table.height + s.cup.height * 0.45, 1.0])
         self.place = np.linalg.solve(self.physics.base_pose(), place_world)[:3]
         self.action_space = spaces.Box(-1.0, 1.0, (8,), np.float32)
