@@ -33,6 +33,7 @@ BUILTIN_COMMANDS: tuple[tuple[str, str, str, str | None], ...] = (
     ("trial", "sim.commands.trial", "add_trial_command", "sim"),
     ("experiment", "sim.commands.experiment", "add_experiment_command", "sim"),
     ("replay", "sim.commands.replay", "add_replay_command", "sim"),
+    ("evaluate", "sim.commands.evaluate", "add_evaluate_command", "sim"),
 )
 
 

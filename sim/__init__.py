@@ -4,7 +4,8 @@ scene/physics (the TIAGo, gripper, table, cup) → master (the virtual pen) →
 controller/slave (whole-body differential IK on the simulated robot), run by the
 one teleoperation loop (teleop, its sinks) for every operator: the recording sweep
 (recorder → ROS 2 bags), the scripted pick and place of reach/film (a planned base
-pose tried in the scene).
+pose tried in the scene); `sim.envs`: the pick-and-place as Gymnasium
+environments, registered on import.
 
 Importing `sim` first picks the OpenGL backend (`sim.gl`, before MuJoCo is
 imported) and sends MuJoCo's warnings to stderr (`sim.mjlog`).
@@ -12,6 +13,7 @@ imported) and sends MuJoCo's warnings to stderr (`sim.mjlog`).
 
 from sim import gl, mjlog  # noqa: F401  (first: they act on import)
 from sim.controller import ControllerSettings, WholeBodyController
+from sim.envs import OperatorPolicy, PickPlaceEnv
 from sim.master import MasterDevice, MasterSettings, PenSamples
 from sim.physics import ROBOT_JOINTS, Physics
 from sim.reach import Placement, Reach, ReachCheck, pick_and_place, reach_position
@@ -28,9 +30,11 @@ __all__ = [
     "MasterDevice",
     "MasterSettings",
     "Operator",
+    "OperatorPolicy",
     "PenSamples",
     "Percept",
     "Physics",
+    "PickPlaceEnv",
     "Placement",
     "Reach",
     "ReachCheck",
