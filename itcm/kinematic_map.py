@@ -26,14 +26,12 @@ rare among random configurations:
    (`visib` is 0), IHCM = (manip + visib) / 2, each min–max normalised.
 
 Batches are independent (seed `(seed, batch)`), so the result does not depend on
-how many processes build it; `workers` > 1 spreads the batches over a local
-process pool.
+how many processes build it, nor where: `workers` > 1 spreads the batches over a
+local process pool, `cluster` over a Ray cluster (`itcm.executor`).
 """
 
 from __future__ import annotations
 
-import concurrent.futures
-import contextlib
 import dataclasses
 import math
 from collections.abc import Callable
@@ -45,6 +43,7 @@ import numpy as np
 from itcm.build_settings import BuildSettings
 from itcm.collision import SelfCollision
 from itcm.errors import InvalidSetting
+from itcm.executor import map_tasks
 from itcm.grid import Grid
 from itcm.ik import IkSettings, WristReach, solve_ik
 from itcm.map import ItcmMap, MapMeta
@@ -269,19 +268,21 @@ def sample_cells(
     robot: RobotSettings | None = None,
     workers: int = 1,
     progress: Callable[[int], None] | None = None,
+    cluster: str | None = None,
 ) -> BatchResult:
     """Find the reachable cells and keep per cell the nearest sample.
 
     Args:
         workers: local processes (1 runs in this process).
+        cluster: where the batches run (`itcm.executor`: None or "local", "ray",
+            "ray://HOST:PORT"); the batches return their results to this process.
         progress: called with the number of samples (or IK targets) of each
             finished batch.
     """
     robot = robot or RobotSettings()
-    sampler = KinematicSampler(settings, robot)
     jobs: list[tuple[int, np.ndarray | None]]
     if settings.method == "ik":
-        targets = sampler.level_targets()
+        targets = KinematicSampler(settings, robot).level_targets()
         jobs = [
             (i, targets[start : start + settings.batch])
             for i, start in enumerate(range(0, len(targets), settings.batch))
@@ -289,23 +290,18 @@ def sample_cells(
     else:
         jobs = [(i, None) for i in range(settings.n_batches)]
     total: BatchResult | None = None
-    with contextlib.ExitStack() as stack:
-        if workers > 1 and len(jobs) > 1:
-            pool = stack.enter_context(
-                concurrent.futures.ProcessPoolExecutor(
-                    min(workers, len(jobs)), initializer=_init_worker, initargs=(settings, robot)
-                )
-            )
-            results = pool.map(_run_batch, jobs)
-        else:
-            results = (
-                sampler.batch(i) if cells is None else sampler.ik_batch(cells, i)
-                for i, cells in jobs
-            )
-        for r in results:
-            total = r if total is None else merge_batches(total, r)
-            if progress:
-                progress(r.drawn)
+    results = map_tasks(
+        _run_batch,
+        jobs,
+        workers=workers,
+        cluster=cluster,
+        initializer=_init_worker,
+        initargs=(settings, robot),
+    )
+    for r in results:
+        total = r if total is None else merge_batches(total, r)
+        if progress:
+            progress(r.drawn)
     assert total is not None
     return total
 
@@ -350,9 +346,13 @@ def build_kinematic_map(
     robot: RobotSettings | None = None,
     workers: int = 1,
     progress: Callable[[int], None] | None = None,
+    cluster: str | None = None,
 ) -> ItcmMap:
-    """ICM or IHCM of the robot on the ITCM's grid (see the module docstring)."""
+    """ICM or IHCM of the robot on the ITCM's grid (see the module docstring).
+
+    `workers` and `cluster` say where the batches run (`sample_cells`), not what they give.
+    """
     settings = settings or KinematicMapSettings()
     robot = robot or RobotSettings()
-    kept = sample_cells(settings, robot, workers, progress)
+    kept = sample_cells(settings, robot, workers, progress, cluster)
     return score_kinematic(kind, kept, TiagoKinematics(robot), settings)

@@ -25,6 +25,7 @@ import dataclasses
 import multiprocessing as mp
 import os
 import queue
+import shutil
 import signal
 import sys
 import time
@@ -38,10 +39,11 @@ from rosbags.rosbag2 import Reader
 from tqdm import tqdm
 
 from itcm.atomic import replace_path
-from itcm.bags import JOINT_STATES_TOPIC
+from itcm.bags import JOINT_STATES_TOPIC, MASTER_POSE_TOPIC
 from itcm.errors import InvalidSetting, ItcmError
+from itcm.executor import map_tasks, resolve_cluster
 from itcm.interrupts import Terminated, raise_signal, signals_raise, uninterrupted
-from itcm.outputs import RECORDING, claimed, create_partial, write_manifest
+from itcm.outputs import RECORDING, claimed, create_partial, partial_path, write_manifest
 from sim.controller import ControllerSettings
 from sim.master import MasterDevice, MasterSettings
 from sim.physics import Physics
@@ -159,12 +161,18 @@ def record(
     out: Path,
     show_progress: bool = True,
     overwrite: bool = False,
+    cluster: str | None = None,
 ) -> list[ShardResult]:
     """Record the whole sweep into `out`; shards run in parallel processes on the local cores.
 
     Args:
         overwrite: replace an earlier recording at `out` (a bag folder, or a folder
             of shard bags that `record` wrote); anything else there is kept.
+        cluster: where the shards run (`itcm.executor`; None: local processes, or
+            Ray if `RAY_ADDRESS` is set). On Ray every shard writes its bag into
+            `out.partial/` itself, so `out` must be on a filesystem every node
+            shares; a shard whose worker was lost is run again by Ray
+            (`retried_shard`). A single shard runs in this process.
 
     Raises:
         itcm.outputs.OutputExists: `out` exists and may not be replaced, or
@@ -183,19 +191,23 @@ def record(
         with claimed([(out, RECORDING)], overwrite=overwrite), signals_raise():
             if settings.shards == 1:
                 return [record_shard(scene, settings, 0, out, _BarQueue(bar))]
-            return _record_shards(scene, settings, out, bar)
+            return _record_shards(scene, settings, out, bar, cluster)
     finally:
         bar.close()
 
 
 def _record_shards(
-    scene: SceneSettings, settings: RecordSettings, out: Path, bar: tqdm
+    scene: SceneSettings, settings: RecordSettings, out: Path, bar: tqdm, cluster: str | None
 ) -> list[ShardResult]:
     """The shards in worker processes, into `out.partial/`, then moved onto `out`."""
     partial = create_partial(out)
     paths = shard_paths(partial, settings.shards)
+    address = resolve_cluster(cluster)
     try:
-        results = _run_workers(scene, settings, paths, bar)
+        if address is None:
+            results = _run_workers(scene, settings, paths, bar)
+        else:
+            results = _run_on_cluster(scene, settings, paths, bar, address)
     except KeyboardInterrupt:
         _finish(partial, out, paths)
         raise
@@ -247,6 +259,48 @@ def _run_workers(
             raise
         _drain(progress, bar, pids, timeout=0.0)
         return [f.result() for f in futures]
+
+
+def _run_on_cluster(
+    scene: SceneSettings, settings: RecordSettings, paths: list[Path], bar: tqdm, address: str
+) -> list[ShardResult]:
+    """Each shard's bag at its path, by Ray tasks (`itcm.executor`); the bar moves per shard."""
+    jobs = [(scene, settings, i, p) for i, p in enumerate(paths)]
+    results: list[ShardResult] = []
+    for result in map_tasks(_retried_job, jobs, workers=len(jobs), cluster=address):
+        bar.update(result.sim_seconds)
+        results.append(result)
+    return results
+
+
+def _retried_job(job: tuple[SceneSettings, RecordSettings, int, Path]) -> ShardResult:
+    return retried_shard(*job)
+
+
+def retried_shard(
+    scene: SceneSettings, record: RecordSettings, index: int, path: Path
+) -> ShardResult:
+    """`record_shard` as a task that may run again after its worker was lost.
+
+    A closed bag at `path` (the lost attempt finished it) is kept and counted; what
+    a lost attempt left unfinished in `path.partial/` is dropped (it lies in the
+    recording's own partial folder, which this recording created exclusively) and
+    the shard is recorded again from its start, with the same seed.
+    """
+    path = Path(path)
+    if (path / "metadata.yaml").is_file():
+        with Reader(path) as reader:
+            counts = {c.topic: c.msgcount for c in reader.connections}
+        start, end = shard_window(record, index)
+        return ShardResult(
+            str(path),
+            counts.get(JOINT_STATES_TOPIC, 0),
+            counts.get(MASTER_POSE_TOPIC, 0),
+            end - start,
+            0.0,
+        )
+    shutil.rmtree(partial_path(path), ignore_errors=True)
+    return record_shard(scene, record, index, path)
 
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")

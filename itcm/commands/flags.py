@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import math
 
+from itcm.errors import InvalidSetting
+from itcm.executor import parse_cluster
 from itcm.settings import MAX_MAGNITUDE
 
 
@@ -58,3 +60,18 @@ def natural_int(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be ≥ 0, got {text!r}")
     return value
+
+
+def cluster(text: str) -> str:
+    """Where the work runs: `local`, `ray` or `ray://HOST:PORT` (`itcm.executor`)."""
+    try:
+        return parse_cluster(text)
+    except InvalidSetting as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+CLUSTER_HELP = (
+    "where the tasks run: local (default; processes here), ray (the Ray cluster of "
+    "RAY_ADDRESS or `ray start`, else a new local one) or ray://HOST:PORT; "
+    "RAY_ADDRESS alone also selects Ray"
+)

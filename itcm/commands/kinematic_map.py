@@ -1,7 +1,7 @@
 """`itcm kinematic-map`: the ICM or IHCM of the robot, built without a recording.
 
     itcm kinematic-map --kind {icm,ihcm} --out MAP [--method {ik,samples}]
-                       [--samples N] [--seed S] [--workers W] [--scenario FILE]
+                       [--samples N] [--seed S] [--workers W] [--cluster C] [--scenario FILE]
                        [--overwrite]
 
 A scenario's `[kinematic]` table sets `KinematicMapSettings` (its `build` sub-table
@@ -18,6 +18,7 @@ import time
 from tqdm import tqdm
 
 from itcm import outputs
+from itcm.commands import flags
 from itcm.commands.build import summary
 from itcm.errors import InvalidSetting
 from itcm.kinematic_map import KinematicMapSettings, build_kinematic_map
@@ -65,7 +66,12 @@ def run_kinematic_map(args: argparse.Namespace) -> int:
         total = settings.samples if settings.method == "samples" else None
         with tqdm(total=total, unit="target", unit_scale=True, desc=args.kind) as bar:
             itcm_map = build_kinematic_map(
-                args.kind, settings, load_robot(args.scenario), args.workers, bar.update
+                args.kind,
+                settings,
+                load_robot(args.scenario),
+                args.workers,
+                bar.update,
+                args.cluster,
             )
         seconds = time.perf_counter() - start
         save_map(itcm_map, args.out)
@@ -96,6 +102,7 @@ def add_kinematic_map_command(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=_seed, help="seed of the draws")
     p.add_argument("--workers", type=_positive, default=os.cpu_count() or 1, help="local processes")
+    p.add_argument("--cluster", type=flags.cluster, help=flags.CLUSTER_HELP)
     p.add_argument("--scenario", metavar="FILE", help="scenario TOML ([kinematic], [robot])")
     p.add_argument("--overwrite", action="store_true", help="replace an earlier map at --out")
     p.set_defaults(func=run_kinematic_map)

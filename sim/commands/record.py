@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from itcm.commands.flags import natural_int, positive_float, positive_int
+from itcm.commands.flags import CLUSTER_HELP, cluster, natural_int, positive_float, positive_int
 from itcm.interrupts import signal_name
 from itcm.outputs import partial_path
 from itcm.scenario import table
@@ -44,7 +44,13 @@ def _record(args: argparse.Namespace) -> int:
     )
     out = Path(args.out)
     try:
-        results = record(scene_settings(args.scenario), settings, out, overwrite=args.overwrite)
+        results = record(
+            scene_settings(args.scenario),
+            settings,
+            out,
+            overwrite=args.overwrite,
+            cluster=args.cluster,
+        )
     except KeyboardInterrupt as err:
         print(f"itcm record: {signal_name(err)}: {_kept(out, settings)}", file=sys.stderr)
         raise
@@ -98,6 +104,7 @@ def add_record_command(sub: argparse._SubParsersAction) -> None:
         "--shards", type=positive_int, help="independent time slices (parallel processes)"
     )
     p.add_argument("--workers", type=natural_int, help="processes (default 0: all cores)")
+    p.add_argument("--cluster", type=cluster, help=CLUSTER_HELP + " (the shards)")
     p.add_argument("--no-filter", action="store_true", help="record without the height filter")
     p.add_argument(
         "--overwrite",
