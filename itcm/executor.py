@@ -28,6 +28,8 @@ from __future__ import annotations
 import functools
 import multiprocessing
 import os
+import signal
+import threading
 import uuid
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -43,9 +45,7 @@ RAY = "ray"
 RAY_CLIENT_PREFIX = "ray://"
 # Ray's own default for tasks (ray.remote max_retries); a lost worker costs one retry.
 MAX_RETRIES = 3
-# Seconds to wait for cancelled Ray tasks to end (a recording's shard closes its bag
-# within a simulated second of being interrupted, `sim.recorder`).
-CANCEL_WAIT_S = 30.0
+POLL_S = 0.2  # [s] between checks for a finished task (and for Ctrl-C)
 
 
 def parse_cluster(text: str) -> str:
@@ -156,7 +156,14 @@ def connect(address: str) -> Any:
     A connection made before (`ray.init` in this process) is used as it is."""
     ray = _ray()
     if not ray.is_initialized():
-        ray.init(address=None if address == RAY else address, log_to_driver=False)
+        main = threading.current_thread() is threading.main_thread()
+        handler = signal.getsignal(signal.SIGTERM) if main else None
+        try:
+            ray.init(address=None if address == RAY else address, log_to_driver=False)
+        except (ConnectionError, RuntimeError, ValueError) as err:
+            raise InvalidSetting(f"cannot connect to the Ray cluster {address!r}: {err}") from None
+        if main:  # ray.init sets its own SIGTERM handler; the caller's stays in charge
+            signal.signal(signal.SIGTERM, handler)
     return ray
 
 
@@ -203,16 +210,14 @@ def _ray_execute(
     pending = list(refs)
     try:
         while pending:
-            if ordered:
-                ref = pending.pop(0)
-            else:
-                (ref,), pending = ray.wait(pending, num_returns=1)
-            yield job_of[ref], _get(ray, ref)
+            # short waits: a blocking ray.get would hold off Ctrl-C until its task ended
+            ready, _ = ray.wait(pending[:1] if ordered else pending, timeout=POLL_S)
+            if ready:
+                pending.remove(ready[0])
+                yield job_of[ready[0]], _get(ray, ready[0])
     finally:
-        if pending:
-            for ref in pending:
-                ray.cancel(ref)
-            ray.wait(pending, num_returns=len(pending), timeout=CANCEL_WAIT_S)
+        for ref in pending:  # a caller that must see the running ones end waits for that
+            ray.cancel(ref)
 
 
 def _get(ray: Any, ref: Any) -> Any:

@@ -264,13 +264,53 @@ def _run_workers(
 def _run_on_cluster(
     scene: SceneSettings, settings: RecordSettings, paths: list[Path], bar: tqdm, address: str
 ) -> list[ShardResult]:
-    """Each shard's bag at its path, by Ray tasks (`itcm.executor`); the bar moves per shard."""
+    """Each shard's bag at its path, by Ray tasks (`itcm.executor`); the bar moves per shard.
+
+    An interrupt writes the stop marker beside the shards (the recording's partial
+    folder, which every node sees); each running shard then closes its bag within a
+    simulated second, and this waits for that (Ray ends a job's tasks with its driver).
+    """
     jobs = [(scene, settings, i, p) for i, p in enumerate(paths)]
+    stop = paths[0].parent / STOP_MARKER
     results: list[ShardResult] = []
-    for result in map_tasks(_retried_job, jobs, workers=len(jobs), cluster=address):
-        bar.update(result.sim_seconds)
-        results.append(result)
+    try:
+        for result in map_tasks(_retried_job, jobs, workers=len(jobs), cluster=address):
+            bar.update(result.sim_seconds)
+            results.append(result)
+    except BaseException:
+        stop.touch()
+        _await_closed(paths, CLOSE_WAIT_S)
+        stop.unlink()
+        raise
     return results
+
+
+STOP_MARKER = ".stop"  # in OUT.partial/: the shards on a cluster stop when it appears
+# [s] for the stopped shards to close their bags (each within a simulated second of
+# sweep, i.e. well under this at the real-time factors of bench_record.py)
+CLOSE_WAIT_S = 30.0
+
+
+def _await_closed(paths: list[Path], timeout: float) -> None:
+    """Wait until no shard bag is open (begun, in its partial folder, not closed)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and any(
+        (partial_path(p) / p.name).is_dir()
+        and not (partial_path(p) / p.name / "metadata.yaml").exists()
+        for p in paths
+    ):
+        time.sleep(0.1)
+
+
+class _StopMarker:
+    """A cluster shard's progress: stops the shard once the stop marker exists."""
+
+    def __init__(self, marker: Path) -> None:
+        self.marker = marker
+
+    def put(self, seconds: float) -> None:
+        if self.marker.exists():
+            raise Terminated("the recording was stopped")
 
 
 def _retried_job(job: tuple[SceneSettings, RecordSettings, int, Path]) -> ShardResult:
@@ -285,7 +325,8 @@ def retried_shard(
     A closed bag at `path` (the lost attempt finished it) is kept and counted; what
     a lost attempt left unfinished in `path.partial/` is dropped (it lies in the
     recording's own partial folder, which this recording created exclusively) and
-    the shard is recorded again from its start, with the same seed.
+    the shard is recorded again from its start, with the same seed. The shard stops
+    (its bag closed) once `STOP_MARKER` appears beside `path`.
     """
     path = Path(path)
     if (path / "metadata.yaml").is_file():
@@ -299,8 +340,11 @@ def retried_shard(
             end - start,
             0.0,
         )
+    stop = path.parent / STOP_MARKER
+    if stop.exists():
+        raise Terminated("the recording was stopped before this shard began")
     shutil.rmtree(partial_path(path), ignore_errors=True)
-    return record_shard(scene, record, index, path)
+    return record_shard(scene, record, index, path, _StopMarker(stop))
 
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
