@@ -30,6 +30,7 @@ import multiprocessing
 import os
 import signal
 import threading
+import time
 import uuid
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -210,11 +211,15 @@ def _ray_execute(
     pending = list(refs)
     try:
         while pending:
-            # short waits: a blocking ray.get would hold off Ctrl-C until its task ended
-            ready, _ = ray.wait(pending[:1] if ordered else pending, timeout=POLL_S)
+            # Poll, and sleep here between polls: a signal that lands inside a blocking
+            # ray.get / ray.wait waits for the task, or comes out as a plain
+            # KeyboardInterrupt (a SIGTERM's `Terminated` lost).
+            ready, _ = ray.wait(pending[:1] if ordered else pending, timeout=0)
             if ready:
                 pending.remove(ready[0])
                 yield job_of[ready[0]], _get(ray, ready[0])
+            else:
+                time.sleep(POLL_S)
     finally:
         for ref in pending:  # a caller that must see the running ones end waits for that
             ray.cancel(ref)

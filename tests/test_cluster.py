@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import signal
 import sqlite3
+import time
 from pathlib import Path
 
 import numpy as np
@@ -134,3 +135,38 @@ def test_a_retried_shard_drops_the_lost_attempt_and_keeps_a_closed_bag(tmp_path)
     assert (path / "retried.db3").read_bytes() == before
     assert (kept.joint_states, kept.sim_seconds) == (clean.joint_states, clean.sim_seconds)
     assert again.joint_states == clean.joint_states > 0
+
+
+def test_an_interrupted_recording_on_ray_keeps_its_closed_shards(ray, tmp_path):
+    """Ctrl-C (here SIGALRM raising KeyboardInterrupt once both shards have had their
+    bags open for 2 s) stops the Ray shards through the stop marker; their bags are closed and
+    moved onto `out` with what they hold."""
+    settings = RecordSettings(minutes=10.0, shards=2, master_log=False)
+    begun = [tmp_path / "run.partial" / f"shard_00{i}.partial" for i in (0, 1)]
+
+    seen: list[float] = []
+
+    def interrupt(signum, frame):
+        if all(p.exists() for p in begun):
+            seen.append(time.monotonic())
+            if seen[-1] - seen[0] >= 2.0:  # both recording for 2 s
+                raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    signal.setitimer(signal.ITIMER_REAL, 1.0, 0.5)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            record(SCENE, settings, tmp_path / "run", show_progress=False, cluster="ray")
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert not (tmp_path / "run.partial").exists()
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [
+        "itcm-output.json",
+        "shard_000",
+        "shard_001",
+    ]
+    for bag in shard_paths(tmp_path / "run", 2):
+        rows, meta = bag_contents(bag)
+        # begun, and stopped long before its 300 s (15 000 joint states) were done
+        assert 0 < len(rows) < 15_000 and meta == [("/joint_states", meta[0][1], len(rows))]
