@@ -111,15 +111,12 @@ def main() -> None:
         f"samples ≤ {batch_s:.1f} s; driver overhead of a recording {rec_overhead:.1f} s"
     )
     print(f"\nexpected wall time on N nodes of {cores} CPUs (one task per CPU):")
-    print("   N   thesis sweep (shards)   default kinematic map (batches)")
+    print("   N  CPUs   thesis sweep (one shard per CPU)   default kinematic map (40 batches)")
     for n in NODES:
-        shards = n * cores
-        sweep = thesis_s / shards * per_sim_s + rec_overhead
-        batches = DEFAULT_MAP.n_batches
-        kin = math.ceil(batches / shards) * batch_s
-        print(
-            f"  {n:2d}   {sweep / 60:6.1f} min ({shards:3d})        {kin / 60:6.1f} min ({batches})"
-        )
+        cpus = n * cores
+        sweep = thesis_s / cpus * per_sim_s + rec_overhead
+        kin = math.ceil(DEFAULT_MAP.n_batches / cpus) * batch_s
+        print(f"  {n:2d}  {cpus:4d}   {sweep / 60:8.1f} min{'':20s}{kin:8.1f} s")
     if failed:
         print(
             f"results differ between the local pool and Ray: {', '.join(failed)}", file=sys.stderr

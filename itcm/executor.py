@@ -17,7 +17,8 @@ itcm-testbed[sim,cluster]`). `initializer(*initargs)` runs once per worker proce
 before its first job (on Ray: once per worker process and call), as
 `concurrent.futures.ProcessPoolExecutor`'s does. An exception raised by a job is
 raised here (on Ray: the job's own exception, not Ray's wrapper) and the jobs not
-yet started are cancelled.
+yet started are cancelled (on Ray the running ones too: Ray raises KeyboardInterrupt
+in them). The same holds when the caller stops reading or is interrupted.
 
 Ray is an optional dependency (the `[cluster]` extra); this module imports it only
 when a cluster is asked for.
@@ -51,7 +52,9 @@ POLL_S = 0.2  # [s] between checks for a finished task (and for Ctrl-C)
 
 def parse_cluster(text: str) -> str:
     """A `--cluster` value: `local`, `ray`, or `ray://HOST:PORT` (for argparse's `type`)."""
-    if text in (LOCAL, RAY) or (text.startswith(RAY_CLIENT_PREFIX) and ":" in text[6:]):
+    if text in (LOCAL, RAY) or (
+        text.startswith(RAY_CLIENT_PREFIX) and ":" in text[len(RAY_CLIENT_PREFIX) :]
+    ):
         return text
     raise InvalidSetting(f"a cluster is 'local', 'ray' or 'ray://HOST:PORT', got {text!r}")
 

@@ -280,7 +280,7 @@ def _run_on_cluster(
     except BaseException:
         stop.touch()
         _await_closed(paths, CLOSE_WAIT_S)
-        stop.unlink()
+        stop.unlink(missing_ok=True)
         raise
     return results
 
