@@ -7,7 +7,14 @@ import json
 import sys
 from pathlib import Path
 
-from itcm.commands.flags import finite_float, natural_int, positive_float, positive_int
+from itcm.commands.flags import (
+    CLUSTER_HELP,
+    cluster,
+    finite_float,
+    natural_int,
+    positive_float,
+    positive_int,
+)
 from itcm.interrupts import signal_name
 from itcm.outputs import partial_path
 from itcm.scenario import table
@@ -45,7 +52,13 @@ def _record(args: argparse.Namespace) -> int:
     )
     out = Path(args.out)
     try:
-        results = record(scene_settings(args.scenario), settings, out, overwrite=args.overwrite)
+        results = record(
+            scene_settings(args.scenario),
+            settings,
+            out,
+            overwrite=args.overwrite,
+            cluster=args.cluster,
+        )
     except KeyboardInterrupt as err:
         print(f"itcm record: {signal_name(err)}: {_kept(out, settings)}", file=sys.stderr)
         raise
@@ -100,6 +113,7 @@ def add_record_command(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--workers", type=natural_int, help="processes (default 0: all cores)")
     p.add_argument("--lift", type=finite_float, help="torso lift [m], fixed during the sweep")
+    p.add_argument("--cluster", type=cluster, help=CLUSTER_HELP + " (the shards)")
     p.add_argument("--no-filter", action="store_true", help="record without the height filter")
     p.add_argument(
         "--overwrite",
