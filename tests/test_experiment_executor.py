@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from sim.experiment.executor import execute
+from itcm.executor import execute
 
 
 def test_a_pool_gives_what_one_process_gives():

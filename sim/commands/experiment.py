@@ -16,9 +16,11 @@ import hashlib
 import time
 from pathlib import Path
 
+from itcm.commands import flags
 from itcm.errors import InvalidSetting
 from itcm.mapfile import load_map
-from itcm.settings import from_dict, load_toml
+from itcm.scenario import settings, table
+from itcm.settings import from_dict
 from itcm.stats import CONDITIONS
 from sim.commands.trial import trial_scenario
 from sim.experiment.ablations import ABLATIONS, FULL, ablate, write_ablation_table
@@ -34,7 +36,7 @@ DEFAULT_SCENARIO = str(Path(__file__).resolve().parents[2] / "scenarios" / "expe
 
 def protocol_settings(path: str, args: argparse.Namespace) -> ProtocolSettings:
     """The scenario's `[experiment]` table with the command line's overrides."""
-    data = dict(load_toml(path).get("experiment", {}))
+    data = table(path, "experiment")
     for key, value in (
         ("participants", args.participants),
         ("repetitions", args.reps),
@@ -43,7 +45,7 @@ def protocol_settings(path: str, args: argparse.Namespace) -> ProtocolSettings:
     ):
         if value is not None:
             data[key] = value
-    return from_dict(ProtocolSettings, data, f"{path}: [experiment]")
+    return from_dict(ProtocolSettings, data, f"{path} [experiment]")
 
 
 def run_variant(
@@ -51,7 +53,7 @@ def run_variant(
 ) -> tuple[Outcome, float]:
     """One experiment (the full model or an ablation) into `out`; (outcome, wall [s])."""
     scenario = ablate(trial_scenario(args.scenario), variant)
-    laser = from_dict(LaserSettings, load_toml(args.scenario).get("laser", {}), "[laser]")
+    laser = settings(LaserSettings, args.scenario, "laser")
     itcm_map = load_map(args.map)
     _task, task_map, conditions = pipeline_conditions(args.scenario, scenario, itcm_map)
     setup = Setup(scenario, protocol_settings(args.scenario, args), laser, conditions, out)
@@ -63,6 +65,7 @@ def run_variant(
         workers=args.workers,
         overwrite=args.overwrite,
         progress=not args.quiet,
+        cluster=args.cluster,
     )
     s = scenario.scene
     plot_poses(task_map, conditions, {"pick": s.pick_xy, "place": s.place_xy}, out / "poses.png")
@@ -130,6 +133,7 @@ def add_experiment_command(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--practice", type=int, help="practice repetitions per condition")
     p.add_argument("--seed", type=int, help="experiment seed")
     p.add_argument("--workers", type=int, default=2, help="local processes (default 2)")
+    p.add_argument("--cluster", type=flags.cluster, help=flags.CLUSTER_HELP + " (the trials)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument(
         "--ablation",

@@ -8,8 +8,9 @@ DIR/trials.csv (`itcm.report.write_trials`), DIR/table.md, table.csv and the
 figures (`itcm.report.write_report`), DIR/poses.png and DIR/films/ (`films`).
 
 Blocks (a participant's trials of one condition) are the unit of work, through
-`sim.experiment.executor.execute`; within a block the trials run in order, since
-whether a further repetition is needed depends on the outcome of the last.
+`itcm.executor.execute` (local processes or Ray tasks); within a block the trials
+run in order, since whether a further repetition is needed depends on the outcome
+of the last.
 """
 
 from __future__ import annotations
@@ -27,8 +28,8 @@ from tqdm import tqdm
 
 from itcm.atomic import atomic_path
 from itcm.errors import InvalidSetting, ItcmError
+from itcm.executor import execute
 from itcm.report import TrialRow, read_trials, write_report, write_trials
-from sim.experiment.executor import execute
 from sim.experiment.protocol import Block, blocks
 from sim.experiment.trials import Setup, run_block
 
@@ -114,6 +115,7 @@ def run_experiment(
     overwrite: bool = False,
     progress: bool = True,
     only: Sequence[Block] | None = None,
+    cluster: str | None = None,
 ) -> Outcome:
     """Run (or resume) the experiment of `setup` into `setup.out`; write trials.csv and
     Table 2 with its figures.
@@ -121,6 +123,7 @@ def run_experiment(
     Args:
         extra: further identity for experiment.json (the map's digest, the ablation).
         workers: local processes (1: this one).
+        cluster: run the blocks as Ray tasks there (`itcm.executor`); None: local.
         only: run just these blocks (an interrupted run, for tests); default all.
     """
     out = setup.out
@@ -135,7 +138,8 @@ def run_experiment(
     )
     records: list[dict[str, Any]] = []
     with bar:
-        for _, done in execute(functools.partial(run_block, setup), todo, workers):
+        blocks_done = execute(functools.partial(run_block, setup), todo, workers, cluster=cluster)
+        for _, done in blocks_done:
             records.extend(done)
             bar.update(len(done))
     records.sort(
