@@ -15,7 +15,7 @@ from itcm.errors import InvalidSetting
 from itcm.mapfile import save_map
 from itcm.merge import plan
 from itcm.robot import TiagoKinematics
-from itcm.task import load_task_settings
+from itcm.scenario import load_task_settings
 from sim.envs import VARIANTS, EnvSettings, PickPlaceEnv
 from sim.envs.pick_place import DEFAULT_SCENARIO
 from sim.envs.registration import MAX_EPISODE_STEPS

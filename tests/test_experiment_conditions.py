@@ -9,8 +9,8 @@ import pytest
 
 from itcm.mapfile import load_map
 from itcm.merge import plan
+from itcm.scenario import load_task_settings
 from itcm.stats import CONDITIONS
-from itcm.task import load_task_settings
 from sim.commands.trial import trial_scenario
 from sim.experiment.conditions import markers_midpoint, pipeline_conditions
 from sim.operator.trial import resolve_pose

@@ -28,7 +28,7 @@ from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting
-from itcm.merge import BasePose
+from itcm.taskmap import BasePose
 from sim.commands.trial import resolve_base, trial_scenario
 from sim.master import MasterDevice, MasterSettings, PenSamples
 from sim.operator.trial import TrialScenario, resolve_pose, segmentation_frame

@@ -23,8 +23,9 @@ import numpy as np
 from itcm.errors import InvalidSetting
 from itcm.map import ItcmMap
 from itcm.merge import BasePose, TaskMap, plan
+from itcm.scenario import load_task_settings
 from itcm.stats import EXPERT, ITCM_HIGH, ITCM_LOW
-from itcm.task import Task, load_task_settings
+from itcm.task import Task
 from sim.operator.trial import TrialScenario, resolve_pose
 from sim.physics import Physics
 from sim.scene import SceneSettings, base_pose_from_task

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from itcm.merge import BasePose
+from itcm.taskmap import BasePose
 from sim.experiment.conditions import Condition
 from sim.laser import LaserSettings, locate_table, placement_error
 from sim.physics import Physics

@@ -22,10 +22,10 @@ import numpy as np
 
 from itcm.atomic import atomic_path
 from itcm.errors import ItcmError
-from itcm.merge import BasePose
 from itcm.metrics import bag_metrics
 from itcm.report import TrialRow
 from itcm.settings import from_dict
+from itcm.taskmap import BasePose
 from sim.experiment.conditions import Condition
 from sim.experiment.positioning import place_robot
 from sim.experiment.protocol import Block, ProtocolSettings, laser_rng
