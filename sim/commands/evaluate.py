@@ -16,8 +16,9 @@ from pathlib import Path
 
 import gymnasium as gym
 
+from itcm import outputs
 from itcm.atomic import atomic_path
-from itcm.errors import InvalidSetting, ItcmError
+from itcm.errors import InvalidSetting
 from sim.commands.trial import trial_scenario
 from sim.envs.evaluation import load_policy, run_episode, summary
 from sim.envs.pick_place import DEFAULT_SCENARIO
@@ -26,17 +27,16 @@ from sim.envs.registration import VARIANTS
 OUTPUT_KIND = "itcm-evaluate"
 
 
-def _check_out(out: Path, overwrite: bool) -> None:
-    if not out.exists():
-        return
-    if not overwrite:
-        raise ItcmError(f"{out} exists; pass --overwrite to replace an earlier evaluation")
+def _earlier_evaluation(path: Path) -> str | None:
+    """None if `path` is an earlier `itcm evaluate` output, else why not."""
     try:
-        earlier = json.loads(out.read_text()).get("kind") == OUTPUT_KIND
+        kind = json.loads(path.read_text()).get("kind")
     except (OSError, ValueError, AttributeError):
-        earlier = False
-    if not earlier:
-        raise ItcmError(f"{out} exists and is not an earlier `itcm evaluate` output: not replaced")
+        return "it is not a JSON object"
+    return None if kind == OUTPUT_KIND else "it is not an `itcm evaluate` output"
+
+
+EVALUATION = outputs.OutputKind("evaluation (JSON)", (".json",), _earlier_evaluation)
 
 
 def _evaluate(args: argparse.Namespace) -> int:
@@ -45,8 +45,12 @@ def _evaluate(args: argparse.Namespace) -> int:
     if args.env not in VARIANTS:
         raise InvalidSetting(f"--env must be one of {sorted(VARIANTS)}, got {args.env!r}")
     out = Path(args.out) if args.out else None
-    if out is not None:
-        _check_out(out, args.overwrite)
+    inputs = [args.scenario, *([args.map] if args.map else [])]
+    with outputs.claimed([(out, EVALUATION)], overwrite=args.overwrite, inputs=inputs):
+        return _run(args, out)
+
+
+def _run(args: argparse.Namespace, out: Path | None) -> int:
     factory = load_policy(args.policy)
     scenario = trial_scenario(args.scenario)
     limit = round(scenario.trial.max_seconds * scenario.controller.rate_hz)
