@@ -190,6 +190,10 @@ class KinematicSampler:
         ok = np.flatnonzero(r.success)
         T = self.kinematics.fk(TCP_FRAME, r.q[ok], s.lift).reshape(-1, 4, 4)
         T_tcp_base = rigid_inverse(T)
+        # a solution within the IK's tolerance may still cross into a neighbour cell
+        # (25 mm from a centre lies on a face): the cell keeps only its own
+        inside = Grid.keys(self.grid.cells(T_tcp_base)) == Grid.keys(cells[ok])
+        ok, T, T_tcp_base = ok[inside], T[inside], T_tcp_base[inside]
         closeness = nearness(self.grid, *cell_offsets(self.grid, cells[ok], T_tcp_base))
         return _nearest(
             BatchResult(

@@ -93,6 +93,8 @@ def test_ik_method_fills_level_cells_near_their_centres():
     dp = np.linalg.norm(m.T_tcp_base[:, :3, 3] - centres[:, :3, 3], axis=1)
     assert dp.max() <= 0.025
     assert np.all(np.isin(Grid.keys(m.cells), Grid.keys(pick)))
+    # every kept pose lies in its own cell (what a map file is checked for)
+    np.testing.assert_array_equal(Grid.keys(m.grid.cells(m.T_tcp_base)), Grid.keys(m.cells))
 
 
 def test_build_kinematic_map_end_to_end():

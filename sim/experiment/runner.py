@@ -26,6 +26,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from itcm import outputs
 from itcm.atomic import atomic_path
 from itcm.errors import InvalidSetting, ItcmError
 from itcm.executor import execute
@@ -68,6 +69,15 @@ def settings_record(setup: Setup, extra: dict[str, Any]) -> dict[str, Any]:
 def _canonical(value: Any) -> str:
     """JSON text of `value` with sorted keys (NaN compares equal to NaN as text)."""
     return json.dumps(value, sort_keys=True)
+
+
+def _experiment_folder(path: Path) -> str | None:
+    if path.is_dir() and ((path / SETTINGS_FILE).is_file() or not any(path.iterdir())):
+        return None
+    return f"it holds no {SETTINGS_FILE}"
+
+
+EXPERIMENT = outputs.OutputKind("experiment folder", (), _experiment_folder)
 
 
 def prepare(out: Path, settings: dict[str, Any], overwrite: bool) -> None:
@@ -127,7 +137,21 @@ def run_experiment(
         only: run just these blocks (an interrupted run, for tests); default all.
     """
     out = setup.out
-    prepare(out, settings_record(setup, extra), overwrite)
+    # the folder may be an earlier experiment's (a resume); prepare refuses other
+    # settings without --overwrite: what follows resumes or replaces inside it
+    with outputs.claimed([(out, EXPERIMENT)], overwrite=True):
+        prepare(out, settings_record(setup, extra), overwrite)
+        return _run(setup, out, workers, progress, only, cluster)
+
+
+def _run(
+    setup: Setup,
+    out: Path,
+    workers: int,
+    progress: bool,
+    only: Sequence[Block] | None,
+    cluster: str | None,
+) -> Outcome:
     todo = list(only) if only is not None else blocks(setup.protocol)
     p = setup.protocol
     bar = tqdm(
