@@ -170,3 +170,28 @@ def test_an_interrupted_recording_on_ray_keeps_its_closed_shards(ray, tmp_path):
         rows, meta = bag_contents(bag)
         # begun, and stopped long before its 300 s (15 000 joint states) were done
         assert 0 < len(rows) < 15_000 and meta == [("/joint_states", meta[0][1], len(rows))]
+
+
+def test_an_experiment_on_ray_equals_the_local_trials_csv(ray, tmp_path):
+    """Two participants, one recorded repetition each per condition (1-s trials): the
+    blocks as Ray tasks give the bytes of the local run's trials.csv."""
+    from sim.commands.trial import trial_scenario
+    from sim.experiment.conditions import pipeline_conditions
+    from sim.experiment.protocol import ProtocolSettings
+    from sim.experiment.runner import run_experiment
+    from sim.experiment.trials import Setup
+    from sim.laser import LaserSettings
+    from tests.experiment_setup import ring_map_file, tiny_scenario
+
+    path = tiny_scenario(tmp_path)
+    scenario = trial_scenario(str(path))
+    _, _, conditions = pipeline_conditions(path, scenario, load_map(ring_map_file(tmp_path)))
+    protocol = ProtocolSettings(participants=2, practice=0, repetitions=1, max_failures=0, seed=5)
+    runs = {}
+    for where, cluster in (("local", None), ("ray", "ray")):
+        out = tmp_path / where
+        setup = Setup(scenario, protocol, LaserSettings(), conditions, out)
+        runs[where] = run_experiment(setup, {}, workers=2, progress=False, cluster=cluster)
+    assert len(runs["local"].rows) == 6
+    local, remote = (tmp_path / w / "trials.csv" for w in ("local", "ray"))
+    assert local.read_bytes() == remote.read_bytes()
