@@ -80,7 +80,7 @@ def main() -> int:
     except ItcmError as err:
         print(f"check_telemanipulation: error: {err}", file=sys.stderr)
         return 2
-    if not math.isclose(ts_itcm.lift_origin, ts_kin.lift_origin):
+    if abs(ts_itcm.lift_origin - ts_kin.lift_origin) > ts_itcm.step / 2:  # other lift layers
         print("check_telemanipulation: the two maps have other lifts", file=sys.stderr)
         return 2
     only_kin = np.flatnonzero(~np.isin(task_keys(ts_kin.cells), task_keys(ts_itcm.cells)))
