@@ -45,6 +45,7 @@ from itcm.atomic import replace_path
 from itcm.errors import InvalidSetting, ItcmError
 from itcm.interrupts import uninterrupted
 from itcm.outputs import check_replace, create_partial
+from itcm.transforms import rigid
 
 JOINT_STATES_TOPIC = "/joint_states"
 MASTER_POSE_TOPIC = "/master/pose"
@@ -85,17 +86,9 @@ def _header(stamp_ns: int, frame_id: str) -> Any:
 def _check_rigid(what: str, stamps: list[int], T: np.ndarray) -> None:
     """Raise `InvalidSetting` at the first of the (M, 4, 4) poses `T` that is not a finite
     rigid transform (rotation orthonormal to 1e-6, determinant +1)."""
-    R = T[:, :3, :3]
-    with np.errstate(invalid="ignore"):
-        orthonormal = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2))
-        rigid = (
-            np.isfinite(T).all(axis=(1, 2))
-            & (orthonormal <= _ROTATION_TOL)
-            & (np.linalg.det(R) > 0)
-            & (T[:, 3] == [0.0, 0.0, 0.0, 1.0]).all(axis=1)
-        )
-    if not rigid.all():
-        k = int(np.flatnonzero(~rigid)[0])
+    ok = rigid(T, _ROTATION_TOL)
+    if not ok.all():
+        k = int(np.flatnonzero(~ok)[0])
         raise InvalidSetting(f"{what} at stamp {stamps[k]} ns is not a finite rigid pose: {T[k]!r}")
 
 

@@ -35,6 +35,7 @@ from itcm.errors import InvalidSetting, MapFormatError
 from itcm.grid import Grid
 from itcm.map import ItcmMap, MapMeta
 from itcm.settings import from_dict
+from itcm.transforms import rigid
 
 FORMAT_NAME = "itcm-map"
 FORMAT_VERSION = 1
@@ -102,17 +103,9 @@ def _check_consistent(path: Path, grid: Grid, meta: MapMeta, arrays: dict[str, n
     T = np.asarray(arrays["T_tcp_base"], float)
     if T.shape != (m, 4, 4):
         raise MapFormatError(f"{path}: T_tcp_base must be ({m}, 4, 4), got {T.shape}")
-    with np.errstate(invalid="ignore"):
-        R = T[:, :3, :3]
-        orthonormal = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2), initial=0)
-        rigid = (
-            np.isfinite(T).all(axis=(1, 2))
-            & (orthonormal <= _ROTATION_TOL)
-            & (np.linalg.det(R) > 0)
-            & (T[:, 3] == [0.0, 0.0, 0.0, 1.0]).all(axis=1)
-        )
-    if not rigid.all():
-        k = int(np.flatnonzero(~rigid)[0])
+    ok = rigid(T, _ROTATION_TOL)
+    if not ok.all():
+        k = int(np.flatnonzero(~ok)[0])
         raise MapFormatError(f"{path}: T_tcp_base of cell {k} is not a finite rigid pose: {T[k]!r}")
     if grid.z_origin != -meta.reference_height:
         raise MapFormatError(

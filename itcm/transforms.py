@@ -115,3 +115,18 @@ def planar(T: np.ndarray) -> tuple[float, float, float]:
 def planar_inverse(pose: tuple[float, float, float]) -> tuple[float, float, float]:
     """The planar pose of frame a in frame b, given that of b in a (x [m], y [m], yaw [rad])."""
     return planar(rigid_inverse(pose_xy_yaw(*pose)))
+
+
+def rigid(T: np.ndarray, tolerance: float = 1e-6) -> np.ndarray:
+    """(N,) whether each of the poses T (N, 4, 4) is a finite rigid transform: rotation
+    orthonormal to `tolerance` (max |RᵀR − I|) with determinant +1, last row 0 0 0 1."""
+    T = np.asarray(T, float).reshape(-1, 4, 4)
+    R = T[:, :3, :3]
+    with np.errstate(invalid="ignore"):
+        orthonormal = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2), initial=0)
+        return (
+            np.isfinite(T).all(axis=(1, 2))
+            & (orthonormal <= tolerance)
+            & (np.linalg.det(R) > 0)
+            & (T[:, 3] == [0.0, 0.0, 0.0, 1.0]).all(axis=1)
+        )

@@ -34,26 +34,6 @@ def kinematic_settings(scenario: str | None, **overrides: object) -> KinematicMa
     return from_dict(KinematicMapSettings, values, f"{scenario or 'defaults'}: [kinematic]")
 
 
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from err
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be ≥ 1, got {value}")
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from err
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"a seed must be ≥ 0, got {value}")
-    return value
-
-
 def run_kinematic_map(args: argparse.Namespace) -> int:
     settings = kinematic_settings(
         args.scenario, method=args.method, samples=args.samples, seed=args.seed
@@ -98,10 +78,12 @@ def add_kinematic_map_command(sub: argparse._SubParsersAction) -> None:
         help="ik: IK for every level cell (default); samples: joint-space draws, all orientations",
     )
     p.add_argument(
-        "--samples", type=_positive, help="arm configurations to draw (--method samples)"
+        "--samples", type=flags.positive_int, help="arm configurations to draw (--method samples)"
     )
-    p.add_argument("--seed", type=_seed, help="seed of the draws")
-    p.add_argument("--workers", type=_positive, default=os.cpu_count() or 1, help="local processes")
+    p.add_argument("--seed", type=flags.natural_int, help="seed of the draws")
+    p.add_argument(
+        "--workers", type=flags.positive_int, default=os.cpu_count() or 1, help="local processes"
+    )
     p.add_argument("--cluster", type=flags.cluster, help=flags.CLUSTER_HELP)
     p.add_argument("--scenario", metavar="FILE", help="scenario TOML ([kinematic], [robot])")
     p.add_argument("--overwrite", action="store_true", help="replace an earlier map at --out")
