@@ -37,7 +37,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from itcm.cellset import task_keys
+from itcm.candidates import floor_cells, scored_task_map
 from itcm.collision import SelfCollision
 from itcm.errors import InvalidSetting, NoFeasibleBase
 from itcm.ik import IkSettings, WristReach, solve_ik
@@ -241,17 +241,9 @@ def propose(model: Arplace, task: Task, settings: TaskSettings, radius: float = 
         NoFeasibleBase: every candidate has probability 0.
     """
     grid = task.grid
-    poses = task.poses()
-    centre = poses[:, :2, 3].mean(axis=0)
-    n = math.ceil(radius / grid.step)
-    ix, iy = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1), indexing="ij")
-    first = task.positions[0].T_task_tcp[0, :2, 3]
-    ix = ix.ravel() + round(first[0] / grid.step)
-    iy = iy.ravel() + round(first[1] / grid.step)
+    centre = task.poses()[:, :2, 3].mean(axis=0)
+    ix, iy = floor_cells(task, settings, radius).T
     x, y = ix * grid.step, iy * grid.step
-    ok = np.hypot(x - first[0], y - first[1]) <= radius
-    for box in settings.keep_out:
-        ok &= box.clearance(x, y) >= settings.base_radius
     p = np.ones(len(x))
     for pos in task.positions:
         best = np.zeros(len(x))
@@ -261,19 +253,11 @@ def propose(model: Arplace, task: Task, settings: TaskSettings, radius: float = 
             local = np.stack([c * dx + s * dy, -s * dx + c * dy], 1)
             best = np.maximum(best, model.probability(local, float(T[2, 3])))
         p *= best
-    ok &= p > 0
+    ok = p > 0
     if not ok.any():
         raise NoFeasibleBase(f"ARPlace: no base within {radius} m of the {task.kind} task")
     yaw = np.arctan2(centre[1] - y[ok], centre[0] - x[ok])
     iyaw = np.rint(yaw / grid.rot_step).astype(np.int64) % grid.rot_bins
-    cells = np.stack([ix[ok], iy[ok], iyaw, np.zeros(int(ok.sum()), np.int64)], 1)
-    order = np.argsort(task_keys(cells), kind="stable")
-    return TaskMap(
-        step=grid.step,
-        rot_step=grid.rot_step,
-        lift_origin=model.settings.lift,
-        cells=cells[order],
-        score=p[ok][order],
-        T_world_task=settings.world.matrix(),
-        map_cells=sum(len(g.xy) for g in model.goals),
-    )
+    cells = np.stack([ix[ok], iy[ok], iyaw], axis=1)
+    goals = sum(len(g.xy) for g in model.goals)
+    return scored_task_map(cells, p[ok], grid, model.settings.lift, settings, goals)

@@ -15,12 +15,11 @@ the others.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from itcm.cellset import task_keys
+from itcm.candidates import floor_cells, scored_task_map
 from itcm.errors import NoFeasibleBase
 from itcm.grid import Grid
 from itcm.kinematic_map import KinematicMapSettings, KinematicSampler
@@ -99,35 +98,23 @@ def propose(
     """
     grid = task.grid
     p_task = np.array([p.target for p in task.positions])  # (P, 3) TCP positions
-    n = math.ceil(radius / grid.step)
-    ix, iy, iyaw = np.meshgrid(
-        np.arange(-n, n + 1), np.arange(-n, n + 1), np.arange(grid.rot_bins), indexing="ij"
+    xy = floor_cells(task, settings, radius)
+    ix, iy, iyaw = (
+        np.repeat(xy[:, 0], grid.rot_bins),
+        np.repeat(xy[:, 1], grid.rot_bins),
+        np.tile(np.arange(grid.rot_bins), len(xy)),
     )
-    x, y = ix.ravel() * grid.step + p_task[0, 0], iy.ravel() * grid.step + p_task[0, 1]
-    ix, iy = np.rint(x / grid.step).astype(np.int64), np.rint(y / grid.step).astype(np.int64)
-    yaw = iyaw.ravel() * grid.rot_step
-    ok = np.hypot(x - p_task[0, 0], y - p_task[0, 1]) <= radius
-    for box in settings.keep_out:
-        ok &= box.clearance(x, y) >= settings.base_radius
+    x, y, yaw = ix * grid.step, iy * grid.step, iyaw * grid.rot_step
     c, s = np.cos(yaw), np.sin(yaw)
     dx = p_task[None, :, 0] - x[:, None]
     dy = p_task[None, :, 1] - y[:, None]
     local = np.stack([c[:, None] * dx + s[:, None] * dy, -s[:, None] * dx + c[:, None] * dy], -1)
     score = index.at(local.reshape(-1, 2)).reshape(local.shape[:2]).min(axis=1)
-    ok &= score > 0
+    ok = score > 0
     if not ok.any():
         raise NoFeasibleBase(
             f"reachability index: no base cell within {radius} m reaches all "
             f"{len(p_task)} TCP positions of the {task.kind} task"
         )
-    cells = np.stack([ix[ok], iy[ok], iyaw.ravel()[ok], np.zeros(int(ok.sum()), np.int64)], 1)
-    order = np.argsort(task_keys(cells), kind="stable")
-    return TaskMap(
-        step=grid.step,
-        rot_step=grid.rot_step,
-        lift_origin=index.lift,
-        cells=cells[order],
-        score=score[ok][order],
-        T_world_task=settings.world.matrix(),
-        map_cells=len(index.cells),
-    )
+    cells = np.stack([ix[ok], iy[ok], iyaw[ok]], axis=1)
+    return scored_task_map(cells, score[ok], grid, index.lift, settings, len(index.cells))
