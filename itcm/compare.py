@@ -16,12 +16,12 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
 
 from itcm.atomic import atomic_path
 from itcm.errors import NoFeasibleBase
 from itcm.map import ItcmMap
 from itcm.merge import plan
+from itcm.plot import draw_keep_out
 from itcm.task import Task
 from itcm.task_settings import TaskSettings
 from itcm.taskmap import TaskMap
@@ -105,16 +105,7 @@ def plot_compare(
     norm = Normalize(0.0, 1.0)
     mappable = None
     for ax, c in zip(axes, compared, strict=True):
-        for box in settings.keep_out:
-            ax.add_patch(
-                Rectangle(
-                    box.xy_min,
-                    box.xy_max[0] - box.xy_min[0],
-                    box.xy_max[1] - box.xy_min[1],
-                    color="0.85",
-                    zorder=0,
-                )
-            )
+        draw_keep_out(ax, settings.keep_out, "0.85")
         tm = c.task_map
         if tm is not None:
             order = np.argsort(tm.score, kind="stable")

@@ -35,6 +35,21 @@ def _arrow(ax, pose: BasePose, length: float, **style) -> None:
     )
 
 
+def draw_keep_out(ax, keep_out: Sequence[KeepOut], color: str, label: str | None = None) -> None:
+    """The keep-out rectangles (tables) under everything else; `label` on the first."""
+    for i, box in enumerate(keep_out):
+        ax.add_patch(
+            Rectangle(
+                box.xy_min,
+                box.xy_max[0] - box.xy_min[0],
+                box.xy_max[1] - box.xy_min[1],
+                color=color,
+                zorder=0,
+                label=label if i == 0 else None,
+            )
+        )
+
+
 def _save(fig: Figure, path: Path, dpi: int) -> Path:
     with atomic_path(path, suffix=".png") as tmp:
         fig.savefig(tmp, format="png", dpi=dpi)
@@ -83,17 +98,7 @@ def task_map_figure(
         lines.set_array(task_map.score[here])
         ax.add_collection(lines)
         _draw_task(ax, task, step)
-        for i, box in enumerate(keep_out):
-            ax.add_patch(
-                Rectangle(
-                    box.xy_min,
-                    box.xy_max[0] - box.xy_min[0],
-                    box.xy_max[1] - box.xy_min[1],
-                    color="0.8",
-                    zorder=0,
-                    label="keep-out (table)" if i == 0 else None,
-                )
-            )
+        draw_keep_out(ax, keep_out, "0.8", "keep-out (table)")
         for pose, marker, colour, size, name in (
             (best, "*", "tab:orange", 16, "best"),
             (worst, "X", "tab:purple", 11, "worst"),
