@@ -311,13 +311,11 @@ CLOSE_WAIT_S = 30.0
 
 
 def _await_closed(paths: list[Path], timeout: float) -> None:
-    """Wait until no shard bag is open (begun, in its partial folder, not closed)."""
+    """Wait until every begun shard has closed its bag and moved it out of its partial
+    folder (`BagWriter.close` writes `metadata.yaml`, then renames: waiting only for the
+    metadata raced with the rename), or until `timeout` [s]."""
     deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and any(
-        (partial_path(p) / p.name).is_dir()
-        and not (partial_path(p) / p.name / "metadata.yaml").exists()
-        for p in paths
-    ):
+    while time.monotonic() < deadline and any(partial_path(p).exists() for p in paths):
         time.sleep(0.1)
 
 
