@@ -171,7 +171,7 @@ def test_workers_die_with_their_parent(tmp_path, capsys):
     rec.finish()
     with capsys.disabled():
         print(f"shard workers gone {died:.2f} s after their parent was killed")
-    assert died < 2.0
+    assert died < 3.0  # 0.02–0.3 s measured; the margin is for a loaded CI machine
     shards = sorted((tmp_path / "sharded.partial").iterdir())
     assert [s.name for s in shards] == ["shard_000", "shard_001"]  # each closed its bag
     assert all((s / "metadata.yaml").is_file() for s in shards)
@@ -179,7 +179,7 @@ def test_workers_die_with_their_parent(tmp_path, capsys):
     assert "2 bag(s)" in capsys.readouterr().err
 
 
-def test_parent_sigint_stops_the_workers_within_a_second(tmp_path):
+def test_parent_sigint_stops_the_workers_within_seconds(tmp_path):
     """Ctrl-C (or SIGTERM, the same path in the parent) to the parent alone."""
     signum = signal.SIGINT
     out = tmp_path / "sharded"
@@ -195,7 +195,7 @@ def test_parent_sigint_stops_the_workers_within_a_second(tmp_path):
     stopped = time.monotonic() - sent
     assert rec.finish() == 128 + signum
     print(f"{signal.Signals(signum).name}: workers gone after {stopped:.2f} s")
-    assert stopped < 1.0
+    assert stopped < 3.0  # 0.1–0.3 s measured (before: only after the whole sweep)
     assert signal.Signals(signum).name in rec.text and "closed and keeps" in rec.text
     assert sorted(p.name for p in out.iterdir()) == ["itcm-output.json", "shard_000", "shard_001"]
     kept = int(re.search(r"keeps (\d+) joint states", rec.text).group(1))
