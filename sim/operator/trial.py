@@ -162,6 +162,33 @@ class _Judge:
         return None
 
 
+def verdict(
+    settings: TrialSettings,
+    failure: str | None,
+    upright: bool,
+    distance: float,
+    tct_end: float | None,
+    coupled: float | None,
+) -> tuple[str | None, float | None]:
+    """The trial's failure (None: success) and tct [s], as the experimenter judges it.
+
+    Args:
+        failure: what already ended the trial (stuck, time limit, cup fell), or None;
+        upright: the cup stands at the end; distance: its centre from the place
+            circle's centre [m]; tct_end: when the TCP last got `retreat_distance`
+            from the place position after the release [s] (None: it never did);
+            coupled: when the operator coupled [s].
+
+    A trial whose TCP never retreated to `retreat_distance` has no tct: the task
+    (SPEC.md §6: tct ends there) is not done, so it is a failure.
+    """
+    if failure is None and not (upright and distance <= settings.circle_radius):
+        failure = "cup outside the place circle"
+    if failure is None and (tct_end is None or coupled is None):
+        failure = f"no retreat to {settings.retreat_distance:.2f} m from the place"
+    return failure, (tct_end - coupled if failure is None else None)
+
+
 def resolve_pose(pose: BasePose, scenario: TrialScenario) -> SceneSettings:
     """The scene with the base at `pose` (in the world = task frame) and its lift."""
     s = scenario.trial
@@ -247,13 +274,8 @@ def run_trial(
     place_xy = np.asarray(s.place_xy)
     distance = float(np.linalg.norm(cup_world - place_xy))
     upright = math.degrees(math.acos(np.clip(cup[2, 2], -1, 1))) <= scenario.trial.fallen_tilt_deg
-    if failure is None and not (upright and distance <= scenario.trial.circle_radius):
-        failure = "cup outside the place circle"
-    coupled = out.phase_times.get("watch")
-    tct = (
-        judge.tct_end - coupled
-        if failure is None and judge.tct_end is not None and coupled is not None
-        else None
+    failure, tct = verdict(
+        scenario.trial, failure, upright, distance, judge.tct_end, out.phase_times.get("watch")
     )
     return {
         "success": failure is None,
