@@ -26,18 +26,16 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import os
 import sqlite3
 import struct
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path, PurePath
 from typing import NamedTuple
 
 import numpy as np
-from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.rosbag1 import ReaderError as Ros1ReaderError
-from rosbags.rosbag2 import ReaderError as Ros2ReaderError
-from rosbags.typesys import Stores, TypesysError, get_typestore
 from ruamel.yaml import YAML, YAMLError
 
 from itcm.arrays import readonly_copy
@@ -45,28 +43,16 @@ from itcm.atomic import atomic_path
 from itcm.errors import InvalidRecording, InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, LIFT_JOINT
 
-try:  # rosbags 0.11 reads sqlite3 storage through apsw, older releases through sqlite3
-    from apsw import Error as _SqliteError
-except ImportError:  # pragma: no cover
-    from sqlite3 import Error as _SqliteError
-
 NPZ_RATE_HZ = 50.0
 JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 
 _NS_PER_S = 1_000_000_000
-# What rosbags (and the sqlite library under it) raise on a damaged file; the
-# highlevel reader wraps most of them in AnyReaderError, not all.
-_BAG_ERRORS = (
-    AnyReaderError,
-    Ros1ReaderError,
-    Ros2ReaderError,
-    TypesysError,
-    _SqliteError,
-    sqlite3.Error,
-    struct.error,
-    OSError,
-    ValueError,
-)
+# What reading a damaged file raises (sqlite3 itself, or rosbags below its own errors).
+_READ_ERRORS = (sqlite3.Error, struct.error, OSError, ValueError)
+
+
+class _Unreadable(Exception):
+    """rosbags could not read a bag; the message names rosbags' error."""
 
 
 def _when(stamps: np.ndarray, i: int) -> str:
@@ -432,23 +418,38 @@ def _sqlite_messages(files: list[Path], topic: str) -> tuple[list[bytes], np.nda
 def _rosbags_messages(
     path: Path, topic: str, ros1: bool
 ) -> tuple[list[bytes], np.ndarray, list[str]]:
-    """`_sqlite_messages` for other bags (ROS 1, mcap, compressed), read with rosbags."""
+    """`_sqlite_messages` for other bags (ROS 1, mcap, compressed), read with rosbags.
+
+    rosbags is imported here, not with the module: a build from sqlite3 bags does
+    without it (its type stores take a good part of a second to import).
+    """
+    from rosbags.highlevel import AnyReader, AnyReaderError
+    from rosbags.rosbag1 import ReaderError as Ros1ReaderError
+    from rosbags.rosbag2 import ReaderError as Ros2ReaderError
+    from rosbags.typesys import Stores, TypesysError, get_typestore
+
+    try:  # rosbags 0.11 reads sqlite3 storage through apsw, older releases through sqlite3
+        from apsw import Error as apsw_error
+    except ImportError:  # pragma: no cover
+        apsw_error = sqlite3.Error
+    # the highlevel reader wraps most errors of a damaged file in AnyReaderError, not all
+    errors = (AnyReaderError, Ros1ReaderError, Ros2ReaderError, TypesysError, apsw_error)
     typestore = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
-    with AnyReader([path], default_typestore=typestore) as reader:
-        conns = [c for c in reader.connections if c.topic == topic]
-        if not conns:
-            return (
-                [],
-                np.zeros(0, np.int64),
-                [f"{n} ({i.msgtype})" for n, i in sorted(reader.topics.items())],
-            )
-        wrong = sorted({c.msgtype for c in conns} - {JOINT_STATE_TYPE})
-        if wrong:
-            raise InvalidRecording(f"{topic} holds {wrong}, not {JOINT_STATE_TYPE}")
-        log_times, raws = [], []
-        for _, log_ns, raw in reader.messages(connections=conns):
-            log_times.append(log_ns)
-            raws.append(raw)
+    log_times, raws = [], []
+    try:
+        with AnyReader([path], default_typestore=typestore) as reader:
+            conns = [c for c in reader.connections if c.topic == topic]
+            if not conns:
+                have = [f"{n} ({i.msgtype})" for n, i in sorted(reader.topics.items())]
+                return [], np.zeros(0, np.int64), have
+            wrong = sorted({c.msgtype for c in conns} - {JOINT_STATE_TYPE})
+            if wrong:
+                raise InvalidRecording(f"{topic} holds {wrong}, not {JOINT_STATE_TYPE}")
+            for _, log_ns, raw in reader.messages(connections=conns):
+                log_times.append(log_ns)
+                raws.append(raw)
+    except errors as err:
+        raise _Unreadable(f"{type(err).__name__}: {err}") from err
     return raws, np.array(log_times, dtype=np.int64), []
 
 
@@ -473,12 +474,11 @@ def _read_bag(path: Path, topic: str, ros1: bool) -> _Messages:
         if str(err).startswith(str(path)):
             raise
         raise InvalidRecording(f"{path}: {err}") from err
-    except _BAG_ERRORS as err:
-        damaged_index = ros1 and "index" in str(err)
+    except (_Unreadable, *_READ_ERRORS) as err:
+        detail = str(err) if isinstance(err, _Unreadable) else f"{type(err).__name__}: {err}"
+        damaged_index = ros1 and "index" in detail
         hint = " (an interrupted ROS 1 recording needs `rosbag reindex`)" if damaged_index else ""
-        raise InvalidRecording(
-            f"{path}: not a readable {kind} bag: {type(err).__name__}: {err}{hint}"
-        ) from err
+        raise InvalidRecording(f"{path}: not a readable {kind} bag: {detail}{hint}") from err
     if not raws:
         raise InvalidRecording(f"{path}: the recording is empty (no messages on {topic})")
     try:
@@ -572,6 +572,24 @@ def _read(path: Path, topic: str) -> _Messages:
     )
 
 
+def _read_all(paths: list[Path], topic: str) -> Iterator[_Messages]:
+    """`_read` of each path, in order; the files are read by one thread per core.
+
+    sqlite releases the GIL while it scans a database for the rows of `topic`
+    (most of the time of a read), so shards are read side by side. The first
+    file that cannot be read, in the order given, raises; the reads not started
+    by then are cancelled.
+    """
+    if len(paths) == 1:
+        yield _read(paths[0], topic)
+        return
+    pool = ThreadPoolExecutor(max_workers=min(len(paths), os.cpu_count() or 1))
+    try:
+        yield from pool.map(lambda p: _read(p, topic), paths)
+    finally:
+        pool.shutdown(cancel_futures=True)
+
+
 def _missing(part: _Messages, joints: JointNames) -> str | None:
     """What a file lacks of the arm and the lift, in one sentence (None: nothing)."""
     recorded = joints.recorded()
@@ -624,8 +642,7 @@ def load_recording(
         raise InvalidRecording("no recording given")
     joints = JointNames() if joints is None else joints
     parts = []
-    for p in expand_paths(paths):
-        part = _read(p, topic)
+    for part in _read_all(expand_paths(paths), topic):
         part = dataclasses.replace(part, layouts=[joints.rename(lay) for lay in part.layouts])
         problem = _missing(part, joints)
         if problem:

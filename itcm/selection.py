@@ -31,7 +31,8 @@ def cell_offsets(grid: Grid, cells: np.ndarray, T: np.ndarray) -> tuple[np.ndarr
         (N, 3) position offsets p − p_centre [m] and (N,) geodesic angles [rad]
         between the pose's rotation and the centre's.
     """
-    centres = grid.centres(cells)
+    keys, where = np.unique(Grid.keys(cells), return_inverse=True)
+    centres = grid.centres(Grid.unkeys(keys))[where]  # each distinct cell's centre once
     dp = T[:, :3, 3] - centres[:, :3, 3]
     return dp, geodesic_angle(centres[:, :3, :3], T[:, :3, :3])
 

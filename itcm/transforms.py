@@ -77,11 +77,12 @@ def rigid_inverse(T: np.ndarray) -> np.ndarray:
 def geodesic_angle(R_a: np.ndarray, R_b: np.ndarray) -> np.ndarray:
     """Angles (N,) [rad] in [0, π] of the rotations R_aᵀ R_b, for R_a, R_b (N, 3, 3).
 
-    scipy's `magnitude` is 2·atan2(|v|, |w|) of the quaternion, accurate near 0.
+    scipy's `magnitude` is 2·atan2(|v|, |w|) of the quaternion, accurate near 0; one
+    conversion of the product R_aᵀ R_b rather than two rotations and their product.
     """
-    a = Rotation.from_matrix(np.asarray(R_a, float).reshape(-1, 3, 3))
-    b = Rotation.from_matrix(np.asarray(R_b, float).reshape(-1, 3, 3))
-    return (a.inv() * b).magnitude()
+    R_a = np.asarray(R_a, float).reshape(-1, 3, 3)
+    R_b = np.asarray(R_b, float).reshape(-1, 3, 3)
+    return Rotation.from_matrix(np.swapaxes(R_a, 1, 2) @ R_b).magnitude()
 
 
 def tilt_angle(R: np.ndarray) -> np.ndarray:

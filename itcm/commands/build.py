@@ -33,7 +33,6 @@ from itcm.inputs import read_recordings, recording_paths
 from itcm.lifts import file_lifts
 from itcm.map import ItcmMap
 from itcm.mapfile import export_text, load_map, save_map
-from itcm.plot import plot_map, plot_map_slices
 from itcm.recording import Recording
 from itcm.robot import TiagoKinematics
 from itcm.scenario import load_build, load_joint_names, load_robot
@@ -70,6 +69,19 @@ def _stage(message: str) -> None:
     print(f"itcm build: {message}", file=sys.stderr, flush=True)
 
 
+def _pictures(itcm_map: ItcmMap, png: str | Path | None, slices: str | Path | None) -> None:
+    """Draw the top-down picture and/or the slices; matplotlib is imported only then
+    (it would be most of the start-up time of a build without pictures)."""
+    if not (png or slices):
+        return
+    from itcm.plot import plot_map, plot_map_slices
+
+    if png:
+        plot_map(itcm_map, png)
+    if slices:
+        plot_map_slices(itcm_map, slices)
+
+
 def build_and_write(
     q_arm: np.ndarray,
     lift: np.ndarray,
@@ -94,10 +106,7 @@ def build_and_write(
     save_map(itcm_map, out)
     if text:
         export_text(itcm_map, text)
-    if png:
-        plot_map(itcm_map, png)
-    if slices:
-        plot_map_slices(itcm_map, slices)
+    _pictures(itcm_map, png, slices)
     return itcm_map, seconds
 
 
@@ -172,10 +181,7 @@ def run_export(args: argparse.Namespace) -> int:
         itcm_map = load_map(args.map)
         if args.text:
             export_text(itcm_map, args.text)
-        if args.png:
-            plot_map(itcm_map, args.png)
-        if args.slices:
-            plot_map_slices(itcm_map, args.slices)
+        _pictures(itcm_map, args.png, args.slices)
     print(summary(itcm_map))
     return 0
 
