@@ -3,39 +3,58 @@
 `T_a_b` (4, 4) is the pose of frame b in frame a [m]; stacks are (N, 4, 4). A *floor
 pose* is a rotation about the vertical and a translation in the floor plane (z = 0):
 a base on the floor or a task frame. A *planar pose* is the triple (x [m], y [m],
-yaw [rad]) of a floor pose. Rotations go through scipy's `Rotation` where it does
-the job (Euler angles, geodesic angles).
+yaw [rad]) of a floor pose.
+
+Euler angles and geodesic angles are written out in numpy (closed forms, tested
+against scipy's `Rotation`) rather than taken from scipy: importing
+`scipy.spatial.transform` imports all of `scipy.spatial` (k-d trees, qhull, sparse
+matrices, linalg), 0.3–1.3 s of the start of every command, a good part of the 2 s
+that `itcm build` of the thesis' sweep may take (issue 8).
 """
 
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting
 
 _TOL = 1e-9
 
 
+# |pitch ∓ π/2| [rad] within which roll and yaw are not separable (gimbal lock);
+# scipy's `Rotation.as_euler` uses the same bound.
+_GIMBAL_EPS = 1e-7
+
+
 def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw (N, 3) [rad] of rotation matrices R (N, 3, 3), R = Rz·Ry·Rx.
 
-    At gimbal lock (pitch = ±π/2) scipy sets the roll to 0 and warns; the grid
-    expects exactly that, so the warning is silenced here.
+    Roll and yaw in [-π, π], pitch in [-π/2, π/2]. At gimbal lock (pitch within
+    1e-7 of ±π/2) the roll is set to 0 and the rotation about the vertical goes
+    into the yaw, as scipy's `as_euler("ZYX")` does; the grid expects exactly that.
     """
     R = np.asarray(R, float).reshape(-1, 3, 3)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Gimbal lock detected")
-        return Rotation.from_matrix(R).as_euler("ZYX")[:, ::-1]
+    pitch = np.arctan2(-R[:, 2, 0], np.hypot(R[:, 2, 1], R[:, 2, 2]))
+    roll = np.arctan2(R[:, 2, 1], R[:, 2, 2])
+    yaw = np.arctan2(R[:, 1, 0], R[:, 0, 0])
+    locked = np.abs(np.abs(pitch) - math.pi / 2) <= _GIMBAL_EPS
+    if locked.any():  # R = Rz(yaw ∓ roll)·Ry(±π/2): its second column is (−sin, cos, 0)
+        roll[locked] = 0.0
+        yaw[locked] = np.arctan2(-R[locked, 0, 1], R[locked, 1, 1])
+    return np.stack([roll, pitch, yaw], axis=1)
 
 
 def matrix_from_rpy(rpy: np.ndarray) -> np.ndarray:
     """Rotation matrices (N, 3, 3) from roll, pitch, yaw (N, 3) [rad]: Rz·Ry·Rx."""
     rpy = np.asarray(rpy, float).reshape(-1, 3)
-    return Rotation.from_euler("ZYX", rpy[:, ::-1]).as_matrix()
+    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy).T, np.sin(rpy).T
+    R = np.empty((rpy.shape[0], 3, 3))
+    R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = -sp, cp * sr, cp * cr
+    return R
 
 
 def wrap_angle(a: np.ndarray | float) -> np.ndarray:
@@ -52,7 +71,8 @@ def level_poses(xyz: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     """Poses (N, 4, 4) at positions xyz (N, 3) [m] rotated by yaw (N,) [rad] about z."""
     yaw = np.asarray(yaw, float).reshape(-1)
     T = np.tile(np.eye(4), (yaw.shape[0], 1, 1))
-    T[:, :3, :3] = Rotation.from_euler("z", yaw[:, None]).as_matrix()
+    c, s = np.cos(yaw), np.sin(yaw)
+    T[:, 0, 0], T[:, 0, 1], T[:, 1, 0], T[:, 1, 1] = c, -s, s, c
     T[:, :3, 3] = xyz
     return T
 
@@ -77,12 +97,15 @@ def rigid_inverse(T: np.ndarray) -> np.ndarray:
 def geodesic_angle(R_a: np.ndarray, R_b: np.ndarray) -> np.ndarray:
     """Angles (N,) [rad] in [0, π] of the rotations R_aᵀ R_b, for R_a, R_b (N, 3, 3).
 
-    scipy's `magnitude` is 2·atan2(|v|, |w|) of the quaternion, accurate near 0; one
-    conversion of the product R_aᵀ R_b rather than two rotations and their product.
+    θ = 2·atan2(sin θ/2, cos θ/2) with sin θ/2 = ‖R_a − R_b‖_F / (2√2) and
+    cos θ/2 = √(1 + tr R_aᵀR_b) / 2: accurate to 1e-15 rad near 0 (where the map's
+    cell offsets lie), to about 1e-8 rad within 1e-8 of π.
     """
     R_a = np.asarray(R_a, float).reshape(-1, 3, 3)
     R_b = np.asarray(R_b, float).reshape(-1, 3, 3)
-    return Rotation.from_matrix(np.swapaxes(R_a, 1, 2) @ R_b).magnitude()
+    sin_half = np.sqrt(np.einsum("nij,nij->n", R_a - R_b, R_a - R_b))
+    trace = np.einsum("nij,nij->n", R_a, R_b)
+    return 2.0 * np.arctan2(sin_half, np.sqrt(2.0 * np.maximum(1.0 + trace, 0.0)))
 
 
 def tilt_angle(R: np.ndarray) -> np.ndarray:

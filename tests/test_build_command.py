@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from rosbags.rosbag2 import Writer as Ros2Writer
 from rosbags.typesys import Stores, get_typestore
 
+from itcm.bags import BagWriter
 from itcm.build_settings import BuildSettings
 from itcm.builder import build_map
 from itcm.cli import main
@@ -19,6 +23,7 @@ from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME, RobotSettings
 from itcm.scenario import load_build, load_robot
 
 JS = "sensor_msgs/msg/JointState"
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _samples(kin, rng, n, height=0.41, lift=0.10):
@@ -195,3 +200,25 @@ def test_build_reads_another_topic_and_joint_names(kin, rng, tmp_path, capsys):
     m = load_map(out)
     np.testing.assert_array_equal(m.cells, expected.cells)
     np.testing.assert_array_equal(m.score, expected.score)
+
+
+def test_a_build_from_sqlite_bags_imports_no_plotting_scipy_or_rosbags(kin, rng, tmp_path):
+    """`itcm build` without pictures, in a fresh process: matplotlib, scipy, pandas and
+    rosbags (most of the start-up time before) are not imported; the map is the same."""
+    q, lift = _samples(kin, rng, 200)
+    bag = tmp_path / "run"
+    with BagWriter(bag, [*ARM_JOINTS, LIFT_JOINT]) as writer:
+        for k, row in enumerate(np.concatenate([q, lift[:, None]], axis=1)):
+            writer.write_joint_state(1_000_000_000 + k * 20_000_000, row)
+    out = tmp_path / "m.npz"
+    script = (
+        "import sys\nfrom itcm.cli import main\n"
+        f"assert main(['build', {str(bag)!r}, '--out', {str(out)!r}]) == 0\n"
+        "heavy = ('matplotlib', 'scipy', 'pandas', 'rosbags')\n"
+        "print(sorted(m for m in heavy if m in sys.modules))\n"
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True, cwd=ROOT
+    )
+    assert run.stdout.strip().splitlines()[-1] == "[]"
+    np.testing.assert_array_equal(load_map(out).cells, build_map(q, lift, kin).cells)

@@ -13,10 +13,12 @@ from itcm.transforms import (
     check_floor_pose,
     geodesic_angle,
     level_poses,
+    matrix_from_rpy,
     planar,
     planar_inverse,
     pose_xy_yaw,
     rigid_inverse,
+    rpy_from_matrix,
     tilt_angle,
     wrap_angle,
 )
@@ -63,3 +65,46 @@ def test_floor_poses_are_checked():
         check_floor_pose(pose_xy_yaw(0, 0, 0, z=0.1))
     with pytest.raises(InvalidSetting, match="finite"):
         check_floor_pose(np.full((4, 4), np.nan))
+
+
+def test_euler_angles_equal_scipys(rng):
+    """The closed forms give scipy's intrinsic ZYX angles, also at gimbal lock
+    (roll 0, the turn about the vertical in the yaw)."""
+    R = Rotation.random(2000, random_state=rng.integers(1 << 31)).as_matrix()
+    expected = Rotation.from_matrix(R).as_euler("ZYX")[:, ::-1]
+    np.testing.assert_allclose(rpy_from_matrix(R), expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        matrix_from_rpy(expected),
+        Rotation.from_euler("ZYX", expected[:, ::-1]).as_matrix(),
+        rtol=0,
+        atol=1e-15,
+    )
+    n = 200
+    rpy = np.c_[
+        rng.uniform(-3, 3, n),
+        rng.choice([-1.0, 1.0], n) * (math.pi / 2 + rng.uniform(-1e-9, 1e-9, n)),
+        rng.uniform(-3, 3, n),
+    ]
+    locked = matrix_from_rpy(rpy)
+    with pytest.warns(UserWarning, match="Gimbal lock"):
+        expected = Rotation.from_matrix(locked).as_euler("ZYX")[:, ::-1]
+    got = rpy_from_matrix(locked)
+    assert np.all(got[:, 0] == 0.0) and np.all(expected[:, 0] == 0.0)
+    np.testing.assert_allclose(got[:, 1], expected[:, 1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(wrap_angle(got[:, 2] - expected[:, 2]), 0.0, atol=1e-12)
+    np.testing.assert_allclose(matrix_from_rpy(got), locked, atol=1e-8)
+
+
+def test_geodesic_angle_is_accurate_near_zero_and_pi(rng):
+    axes = rng.normal(size=(300, 3))
+    axes /= np.linalg.norm(axes, axis=1)[:, None]
+    identity = np.tile(np.eye(3), (300, 1, 1))
+    for angle, tol in ((1e-10, 1e-24), (1e-3, 1e-16), (1.0, 1e-15), (math.pi - 1e-6, 1e-9)):
+        R = Rotation.from_rotvec(axes * angle).as_matrix()
+        np.testing.assert_allclose(geodesic_angle(identity, R), angle, rtol=0, atol=tol)
+    np.testing.assert_allclose(
+        level_poses(np.zeros((5, 3)), np.linspace(-3, 3, 5))[:, :3, :3],
+        Rotation.from_euler("z", np.linspace(-3, 3, 5)[:, None]).as_matrix(),
+        rtol=0,
+        atol=1e-15,
+    )
