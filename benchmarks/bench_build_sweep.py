@@ -8,14 +8,15 @@ once into `--bags` (default /tmp/sweep53, about 1–2 min on 8 cores) and reused
    times; the median wall time and the peak resident memory of each run.
 2. The stages of one build in this process: reading the recording
    (`load_recording`), building the map (`build_map`), writing it (`save_map`), and
-   the start-up of the command (imports), measured as a process that only builds
-   the parser.
+   the start-up of the command: `itcm build --help` as a fresh process (the
+   interpreter and the imports of the build command).
 
-Target: median end to end ≤ 2 s (issue 8; it was 10.0 s with 6.7 s of reading).
+Target: median end to end ≤ 2 s (issue 8; it was 10.0 s with 6.7 s of reading, and
+18.7 s on a loaded machine with 10 s of imports).
 The script exits 1 when the target is missed. The machine's load average is printed
 beside the figures: on a shared machine they are that much slower.
 
-Run: `.venv/bin/python benchmarks/bench_build_sweep.py [--bags PATH] [--repeat 3]`.
+Run: `.venv/bin/python benchmarks/bench_build_sweep.py [--bags PATH] [--repeat 5]`.
 """
 
 from __future__ import annotations
@@ -108,12 +109,13 @@ def stages(bags: Path, out: Path) -> dict[str, float]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--bags", type=Path, default=Path("/tmp/sweep53"))
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
     ensure_sweep(args.bags)
+    load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "map.npz"
-        startup = _run([sys.executable, "-c", "import itcm.cli; itcm.cli.build_parser()"])[0]
+        startup = _run([sys.executable, "-m", "itcm.cli", "build", "--help"])[0]
         part = stages(args.bags, out)
         reference = rosbags_read(args.bags)
         runs = []
@@ -131,11 +133,14 @@ def main() -> int:
         f"peak memory {peak:.0f} MiB"
     )
     print(
-        f"  stages: start-up (imports) {startup:.2f} s, read {part['read']:.2f} s, "
+        f"  stages: start-up (`itcm build --help`) {startup:.2f} s, read {part['read']:.2f} s, "
         f"build {part['build']:.2f} s, write {part['write']:.2f} s"
     )
     print(f"  reference: reading with rosbags' deserialiser {reference:.2f} s")
-    print(f"  load average {load:.1f} on {os.cpu_count()} cores")
+    print(
+        f"  load average (1 min) {load_before:.1f} before, {load:.1f} after, "
+        f"on {os.cpu_count()} cores"
+    )
     if wall > TARGET_S:
         print(f"MISSED: end to end {wall:.2f} s > target {TARGET_S} s")
         return 1

@@ -19,7 +19,10 @@ read through a `JointNames` map, a scenario's `[robot.joints]` table.
 Only the messages of the joint-state topic are read, in bulk: from sqlite3 storage the
 rows of that topic alone, and the messages decoded with numpy rather than one by one
 (see `_sqlite_messages` and `_decode`); ROS 1, mcap and compressed bags are read
-through rosbags.
+through rosbags (imported only then), restricted to that topic's connections, and
+decoded by the same `_decode`. The files of a sharded recording are read side by side
+(`_read_all`). The thesis' sweep (159,849 messages beside 6.4 million of the 1 kHz
+master stream, 8 shards) reads in about 0.5 s on 2 cores, 0.8 s of CPU.
 """
 
 from __future__ import annotations

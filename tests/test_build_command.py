@@ -5,7 +5,6 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,9 +20,9 @@ from itcm.errors import InvalidRecording, InvalidSetting
 from itcm.mapfile import load_map
 from itcm.robot import ARM_JOINTS, LIFT_JOINT, TCP_FRAME, RobotSettings
 from itcm.scenario import load_build, load_robot
+from tests.paths import ROOT
 
 JS = "sensor_msgs/msg/JointState"
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _samples(kin, rng, n, height=0.41, lift=0.10):

@@ -445,3 +445,73 @@ def test_a_missing_database_file_is_named_and_not_created(tmp_path: Path) -> Non
     ):
         load_recording([path])
     assert sorted(p.name for p in path.iterdir()) == ["metadata.yaml"]
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
+def test_bags_of_the_writer_decode_as_rosbags_deserialises_them(
+    tmp_path: Path, storage: str
+) -> None:
+    """Every message of a BagWriter bag (TIAGo++ names, velocities and efforts, the
+    master stream beside them), in both storages: the bulk decoder's positions and
+    stamps are rosbags' own, and the 1 kHz master topics are not mistaken for joints."""
+    rng = np.random.default_rng(31)
+    n = 120
+    stamps = T0_NS + DT_NS * np.arange(n, dtype=np.int64)
+    q = rng.normal(size=(n, len(TIAGO_PLUS_PLUS)))
+    path = tmp_path / "run"
+    with BagWriter(path, TIAGO_PLUS_PLUS, storage=storage) as bag:
+        for k in range(n):
+            bag.write_joint_state(int(stamps[k]), q[k], velocity=-q[k], effort=q[k] ** 2)
+            master = np.tile(np.eye(4), (20, 1, 1))
+            master[:, :3, 3] = rng.normal(size=(20, 3))
+            master_ns = stamps[k] + np.arange(20) * 1_000_000
+            bag.write_master_many(master_ns, master, np.ones(20, bool), np.zeros(20, bool))
+    names, header, positions = _deserialised(path)
+    assert len(names) == n and set(names) == {TIAGO_PLUS_PLUS}
+    left = JointNames(**{f"arm_{i}_joint": f"arm_left_{i}_joint" for i in range(1, 8)})
+    rec = load_recording([path], joints=left)
+    np.testing.assert_array_equal(rec.stamps, header)
+    columns = [left.recorded().get(c, c) for c in rec.names]
+    index = [TIAGO_PLUS_PLUS.index(c) for c in columns]
+    np.testing.assert_array_equal(rec.positions, np.array(positions)[:, index])
+
+
+def test_messages_of_another_layout_are_decoded_by_their_own(tmp_path: Path) -> None:
+    """One bag whose messages change their names, their order and their count part way:
+    each message is decoded by its own layout, as rosbags' deserialiser reads it; a
+    message with more positions than names is refused, naming the message."""
+    extra = (*NAMES, "gripper_left_finger_joint")
+    msgs = []
+    for k in range(30):
+        names = extra if k % 7 == 3 else NAMES[::-1] if k % 5 == 1 else NAMES
+        q = np.arange(len(names), dtype=float) + k / 10
+        msgs.append((T0_NS + k * DT_NS, T0_NS + k * DT_NS, names, q))
+    path = _raw_ros2(tmp_path / "mixed", msgs)
+    names, _, positions = _deserialised(path)
+    rec = load_recording([path])
+    assert rec.names == NAMES
+    for k in range(30):
+        expected = dict(zip(names[k], positions[k], strict=True))
+        np.testing.assert_array_equal(rec.positions[k], [expected[c] for c in NAMES])
+    bad = [*msgs[:4], (msgs[4][0], msgs[4][1], NAMES[:-1], np.zeros(len(NAMES)))]
+    with pytest.raises(
+        InvalidRecording, match=r"bad: /joint_states: message 4 has 9 joint names but 10 positions"
+    ):
+        load_recording([_raw_ros2(tmp_path / "bad", bad)])
+
+
+def test_shards_read_side_by_side_keep_their_order_and_the_first_error(tmp_path: Path) -> None:
+    """The shards of a folder are read by several threads: the rows still come in
+    the shards' order, and of two unreadable shards the first one is named."""
+    shards = tmp_path / "sweep"
+    parts = [_random(40 + i, 50 + 10 * i) for i in range(5)]
+    for i, (stamps, q) in enumerate(parts):
+        _bag(shards / f"shard_{i:03d}", stamps, q)
+    rec = load_recording([shards])
+    np.testing.assert_array_equal(rec.positions, np.concatenate([q for _, q in parts]))
+    assert rec.counts == tuple(len(s) for s, _ in parts)
+    for i in (1, 3):
+        db = shards / f"shard_{i:03d}" / f"shard_{i:03d}.db3"
+        db.write_bytes(db.read_bytes()[: db.stat().st_size // 2])
+    with pytest.raises(InvalidRecording, match=r"shard_001: not a readable ROS 2 bag.*malformed"):
+        load_recording([shards])
