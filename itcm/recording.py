@@ -325,7 +325,8 @@ def _decode(
     used = 0
     for length in np.unique(lengths):
         rows = np.flatnonzero(lengths == length)
-        data = np.frombuffer(b"".join([raws[i] for i in rows]), np.uint8).reshape(-1, length)
+        chosen = raws if rows.size == n else [raws[i] for i in rows]  # usually one length
+        data = np.frombuffer(b"".join(chosen), np.uint8).reshape(-1, length)
         while rows.size:  # data: the messages of `rows` not decoded yet
             try:
                 layout = _layout(bytes(data[0]), ros1)
