@@ -1,6 +1,7 @@
 """Build an ITCM from recorded arm configurations (SPEC §3).
 
-Pipeline, vectorised over the N samples (no Python loop over samples):
+Pipeline, vectorised over the N samples (no Python loop over samples; steps 2, 4 and 5
+run in passes of `_CHUNK` samples, which keeps their temporaries in the cache):
 
 1. validate: shapes, finite values, joint limits (`InvalidRecording` otherwise);
 2. FK `T_base_tcp` (N, 4, 4) with each sample's lift;
@@ -40,7 +41,8 @@ __all__ = ["BuildSettings", "build_map", "validate_samples"]
 
 # Samples per pass of the per-sample steps (FK, cells, offsets): their (n, 4, 4)
 # temporaries then stay in the cache and are not allocated afresh for all N samples
-# (FK of the thesis' 159,849 samples: 0.35–0.67 s whole, 0.19 s in passes of 16,384).
+# (FK of the thesis' 159,849 samples: 0.35–0.67 s of CPU whole, 0.19 s in passes of
+# 16,384).
 _CHUNK = 16_384
 
 

@@ -22,7 +22,8 @@ rows of that topic alone, and the messages decoded with numpy rather than one by
 through rosbags (imported only then), restricted to that topic's connections, and
 decoded by the same `_decode`. The files of a sharded recording are read side by side
 (`_read_all`). The thesis' sweep (159,849 messages beside 6.4 million of the 1 kHz
-master stream, 8 shards) reads in about 0.5 s on 2 cores, 0.8 s of CPU.
+master stream, 8 shards) reads in 0.8 s of CPU, on 2 threads (0.9 s wall at load 4.6
+on 2 cores; rosbags' reader and deserialiser: 8.7 s).
 """
 
 from __future__ import annotations
