@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import shutil
 import sqlite3
+import time
 from pathlib import Path
 
 from itcm.errors import InvalidRecording
@@ -91,6 +92,51 @@ def _metadata(db: Path) -> dict:
     }
 
 
+_SNAPSHOT_TRIES = 20  # copies of a bag being written before giving up (0.05 s apart)
+
+
+def _state(db: Path) -> tuple:
+    """What changes when SQLite writes: the database's and its journal's size and mtime."""
+    state = []
+    for f in (db, db.with_name(db.name + "-journal")):
+        try:
+            st = f.stat()
+        except FileNotFoundError:
+            state.append(None)
+        else:
+            state.append((st.st_size, st.st_mtime_ns))
+    return tuple(state)
+
+
+def _snapshot(db: Path, copy: Path) -> None:
+    """Copy the database `db` and its rollback journal (if any) into the folder `copy`.
+
+    A killed recording's files stand still. A recording still being written may
+    commit while they are copied (the journal appears and vanishes), so the copy is
+    kept only if neither file changed while it was made, else made again.
+
+    Raises:
+        InvalidRecording: the bag kept changing over every try.
+    """
+    journal = db.with_name(db.name + "-journal")
+    for _ in range(_SNAPSHOT_TRIES):
+        shutil.rmtree(copy, ignore_errors=True)
+        copy.mkdir(parents=True)
+        before = _state(db)
+        try:
+            shutil.copy2(db, copy / db.name)
+            if before[1] is not None:
+                shutil.copy2(journal, copy / journal.name)
+        except FileNotFoundError:  # the journal went with a commit
+            unchanged = False
+        else:
+            unchanged = _state(db) == before
+        if unchanged:
+            return
+        time.sleep(0.05)
+    raise InvalidRecording(f"{db}: the bag changed while it was copied {_SNAPSHOT_TRIES} times")
+
+
 def readable_bags(partial: str | Path, scratch: str | Path) -> list[tuple[Path, Path]]:
     """The bags of a partial recording, as (readable path, path in the partial folder).
 
@@ -116,7 +162,7 @@ def readable_bags(partial: str | Path, scratch: str | Path) -> list[tuple[Path, 
         if len(dbs) != 1:
             raise InvalidRecording(f"{folder}: expected one .db3 file, found {len(dbs)}")
         copy = scratch / f"{i:03d}" / folder.name
-        shutil.copytree(folder, copy)
+        _snapshot(dbs[0], copy)
         meta = _metadata(copy / dbs[0].name)
         # JSON is YAML: rosbags (and ROS 2) read this metadata.yaml as it is.
         (copy / "metadata.yaml").write_text(json.dumps(meta, indent=1) + "\n")

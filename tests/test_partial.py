@@ -48,3 +48,37 @@ def test_a_partial_without_bags_is_an_error(tmp_path):
     (tmp_path / "x.partial").mkdir()
     with pytest.raises(InvalidRecording, match=r"x\.partial: a partial recording without"):
         readable_bags(tmp_path / "x.partial", tmp_path / "scratch")
+
+
+def test_a_bag_still_being_written_is_read_as_far_as_it_was_committed(tmp_path):
+    """A recording that commits every 0.04 s of samples while the partial is read (the
+    journal appears and vanishes mid-copy): every read succeeds, with whole chunks."""
+    import threading
+
+    partial = tmp_path / "rec.partial"
+    partial.mkdir()
+    begun, done = threading.Event(), threading.Event()
+
+    def write() -> None:  # SQLite's connection stays in the thread that made it
+        with BagWriter(partial / "shard_000", NAMES, chunk_s=0.04) as live:
+            k = 0
+            while not done.is_set():
+                live.write_joint_state((k + 1) * DT_NS, np.full(len(NAMES), k * 1e-4))
+                k += 1
+                if k == 10:
+                    begun.set()
+
+    writer = threading.Thread(target=write)
+    writer.start()
+    try:
+        assert begun.wait(30)
+        counts = []
+        for i in range(30):
+            bags = readable_bags(partial, tmp_path / f"scratch{i}")
+            rec = load_recording([copy for copy, _ in bags])
+            np.testing.assert_allclose(rec.positions[:, 0], np.arange(len(rec)) * 1e-4)
+            counts.append(len(rec))
+    finally:
+        done.set()
+        writer.join()
+    assert counts == sorted(counts) and counts[0] >= 2 and counts[-1] > counts[0]
