@@ -118,13 +118,19 @@ def map_tasks(
     initializer: Callable[..., Any] | None = None,
     initargs: tuple = (),
     max_retries: int = MAX_RETRIES,
+    cancel: bool = True,
 ) -> Iterator[R]:
-    """fn(job) for every job, in job order (see the module docstring)."""
+    """fn(job) for every job, in job order (see the module docstring).
+
+    `cancel=False` leaves the Ray tasks running when the caller stops early (an
+    interrupt): for tasks that the caller stops itself, cleanly (`ray.cancel` raises
+    KeyboardInterrupt anywhere in a task, even inside a block that holds signals).
+    """
     jobs = list(jobs)
     address = resolve_cluster(cluster)
     if address is not None:
         for _, result in _ray_execute(
-            fn, jobs, address, initializer, initargs, max_retries, ordered=True
+            fn, jobs, address, initializer, initargs, max_retries, ordered=True, cancel=cancel
         ):
             yield result
         return
@@ -201,6 +207,7 @@ def _ray_execute(
     initargs: tuple,
     max_retries: int,
     ordered: bool,
+    cancel: bool = True,
 ) -> Iterator[tuple[J, R]]:
     """The jobs as Ray tasks: (job, result) in job order or as they finish."""
     if not jobs:
@@ -224,7 +231,7 @@ def _ray_execute(
             else:
                 time.sleep(POLL_S)
     finally:
-        for ref in pending:  # a caller that must see the running ones end waits for that
+        for ref in pending if cancel else ():  # a caller that must see them end waits
             ray.cancel(ref)
 
 

@@ -288,12 +288,15 @@ def _run_on_cluster(
     An interrupt writes the stop marker beside the shards (the recording's partial
     folder, which every node sees); each running shard then closes its bag within a
     simulated second, and this waits for that (Ray ends a job's tasks with its driver).
+    The tasks are not cancelled: Ray's cancel interrupts a task anywhere, once between
+    a message's write and its count (a bag of 2,808 messages whose metadata said 2,807).
     """
     jobs = [(scene, settings, i, p) for i, p in enumerate(paths)]
     stop = paths[0].parent / STOP_MARKER
     results: list[ShardResult] = []
     try:
-        for result in map_tasks(_retried_job, jobs, workers=len(jobs), cluster=address):
+        shards = map_tasks(_retried_job, jobs, workers=len(jobs), cluster=address, cancel=False)
+        for result in shards:
             bar.update(result.sim_seconds)
             results.append(result)
     except BaseException:
