@@ -4,7 +4,9 @@ With perception on the head camera is rendered (segmentation, `[trial] camera`
 pixels) at the operator's update rate; off, the loop and controller run alone and
 the operator sees nothing (it then waits, blind, until the time limit: the same
 simulated time is run both ways). Target: a trial at ≥ 5× real time on one core
-with perception on. Exits non-zero when the target is missed.
+with perception on, taken per CPU second of the process (all its threads: software
+GL renders in several; the machine may be shared, so the wall-clock figure, printed
+beside it, counts other programs' time too). Exits non-zero when the target is missed.
 
 Run: `.venv/bin/python benchmarks/bench_trial.py [--seconds 30] [--seed 1]`.
 """
@@ -35,17 +37,18 @@ def main() -> int:
     for perception in (True, False):
         trial = TrialSettings(max_seconds=args.seconds, perception=perception)
         scenario = dataclasses.replace(TrialScenario(), trial=trial)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         record = run_trial(scenario, expert, 0, 1, args.seed)
-        wall = time.perf_counter() - start
-        factors[perception] = record["sim_seconds"] / wall
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+        sim = record["sim_seconds"]
+        factors[perception] = sim / cpu
         print(
-            f"perception {'on ' if perception else 'off'}: {record['sim_seconds']:.1f} s "
-            f"simulated in {wall:.1f} s wall → {factors[perception]:.1f}× real time "
-            f"({record['failure'] or 'success'})"
+            f"perception {'on ' if perception else 'off'}: {sim:.1f} s simulated in "
+            f"{wall:.1f} s wall, {cpu:.1f} CPU s → {sim / wall:.1f}× real time wall, "
+            f"{factors[perception]:.1f}× per CPU second ({record['failure'] or 'success'})"
         )
     ok = factors[True] >= TARGET
-    print(f"target ≥ {TARGET:.0f}× with perception on: {'met' if ok else 'MISSED'}")
+    print(f"target ≥ {TARGET:.0f}× per CPU second with perception on: {'met' if ok else 'MISSED'}")
     return 0 if ok else 1
 
 

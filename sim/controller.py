@@ -176,6 +176,7 @@ class WholeBodyController:
         self.model = ik_model(robot or RobotSettings())
         m = self.model
         self.configuration = mink.Configuration(m)
+        self._site = int(m.site(s.frame).id)
         self._qadr = {
             n: int(m.joint(n).qposadr[0]) for n in (LIFT_JOINT, *ARM_JOINTS, *HEAD_JOINTS)
         }
@@ -248,15 +249,23 @@ class WholeBodyController:
         return self.configuration.q[self._head].copy()
 
     def frame_pose(self) -> np.ndarray:
-        """`T_base_frame` (4, 4) of the controlled frame at the commanded joints."""
-        return self.configuration.get_transform_frame_to_world(
-            self.settings.frame, "site"
-        ).as_matrix()
+        """`T_base_frame` (4, 4) of the controlled frame at the commanded joints (read
+        from the configuration's kinematics, which mink updates with every command)."""
+        d = self.configuration.data
+        T = np.eye(4)
+        T[:3, :3] = d.site_xmat[self._site].reshape(3, 3)
+        T[:3, 3] = d.site_xpos[self._site]
+        return T
+
+    def position_error(self, p_base_goal: np.ndarray) -> float:
+        """Distance [m] of the controlled frame (the command) to a goal position (3,)
+        in `base_footprint`: `error(...).position` without the rotation."""
+        return float(np.linalg.norm(p_base_goal - self.configuration.data.site_xpos[self._site]))
 
     def error(self, T_base_goal: np.ndarray) -> TrackingError:
         T = self.frame_pose()
         angle = Rotation.from_matrix(T_base_goal[:3, :3] @ T[:3, :3].T).magnitude()
-        return TrackingError(float(np.linalg.norm(T_base_goal[:3, 3] - T[:3, 3])), float(angle))
+        return TrackingError(self.position_error(T_base_goal[:3, 3]), float(angle))
 
     def step(self, T_base_goal: np.ndarray) -> None:
         """One control period toward `T_base_goal` (4, 4); updates the joint command."""

@@ -45,6 +45,39 @@ def _pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
     return T
 
 
+def cull_outside_view(scene: mujoco.MjvScene, rbound: np.ndarray, aspect: float) -> int:
+    """Leave out of `scene` every model geom whose bounding sphere lies wholly outside
+    the view frustum of its camera (perspective, `aspect` = width / height); returns
+    how many were left out.
+
+    Such a geom covers no pixel, so an image without lighting (segmentation, depth)
+    is unchanged; with lighting it could still cast a shadow into view. The test is
+    against the four side planes and the near plane of `scene.camera[0]` (symmetric, as
+    MuJoCo's perspective cameras are), the geom's sphere of radius `rbound[geom id]`
+    [m] around its position. A geom is left out by making its scene entry
+    `mjGEOM_NONE`, which `mjr_render` draws as nothing.
+    """
+    geoms = [g for g in scene.geoms[: scene.ngeom] if g.objtype == mujoco.mjtObj.mjOBJ_GEOM]
+    if not geoms:
+        return 0
+    cam = scene.camera[0]
+    forward = np.asarray(cam.forward, float)
+    up = np.asarray(cam.up, float)
+    right = np.cross(forward, up)
+    d = np.array([g.pos for g in geoms], float) - np.asarray(cam.pos, float)
+    x, y, z = d @ right, d @ up, d @ forward
+    r = rbound[[g.objid for g in geoms]]
+    ty = cam.frustum_top / cam.frustum_near  # tan of the half field of view
+    tx = ty * aspect
+    outside = (z < cam.frustum_near - r) | (np.abs(x) - tx * z > r * math.hypot(1.0, tx))
+    outside |= np.abs(y) - ty * z > r * math.hypot(1.0, ty)
+    outside &= r > 0  # MuJoCo's bounding radius of an infinite plane is 0
+    for g, out in zip(geoms, outside, strict=True):
+        if out:
+            g.type = mujoco.mjtGeom.mjGEOM_NONE
+    return int(outside.sum())
+
+
 class Physics:
     """The compiled scene with named accessors.
 
@@ -62,6 +95,9 @@ class Physics:
         self._actuator_names = [m.actuator(i).name for i in range(m.nu)]
         self._body_names = [m.body(i).name for i in range(m.nbody)]
         self._site_names = [m.site(i).name for i in range(m.nsite)]
+        self._body_ids = {n: i for i, n in enumerate(self._body_names)}
+        self._site_ids = {n: i for i, n in enumerate(self._site_names)}
+        self._base = self._body_ids["base_footprint"]
         self._qadr = {n: int(m.joint(n).qposadr[0]) for n in self._joint_names}
         self._vadr = {n: int(m.joint(n).dofadr[0]) for n in self._joint_names}
         self._act = {n: i for i, n in enumerate(self._actuator_names)}
@@ -106,9 +142,10 @@ class Physics:
             ) from None
 
     def body_id(self, name: str) -> int:
-        if name not in self._body_names:
-            raise UnknownName(f"unknown body {name!r}; valid bodies: {self._body_names}")
-        return self._body_names.index(name)
+        try:
+            return self._body_ids[name]
+        except KeyError:
+            raise UnknownName(f"unknown body {name!r}; valid bodies: {self._body_names}") from None
 
     # -- state -------------------------------------------------------------
     def reset(
@@ -238,9 +275,9 @@ class Physics:
         return _pose(self.data.xpos[b], self.data.xmat[b])
 
     def site_pose(self, name: str) -> np.ndarray:
-        if name not in self._site_names:
+        i = self._site_ids.get(name)
+        if i is None:
             raise UnknownName(f"unknown site {name!r}; valid sites: {self._site_names}")
-        i = self._site_names.index(name)
         return _pose(self.data.site_xpos[i], self.data.site_xmat[i])
 
     def tcp_pose(self) -> np.ndarray:
@@ -252,8 +289,15 @@ class Physics:
         return self.body_pose("base_footprint")
 
     def in_base(self, T_world_x: np.ndarray) -> np.ndarray:
-        """Express a world pose in `base_footprint`: `T_base_x`."""
-        return np.linalg.solve(self.base_pose(), T_world_x)
+        """Express a world pose (4, 4) in `base_footprint`: `T_base_x` (4, 4).
+
+        `T_world_base`⁻¹ as [Rᵀ, −Rᵀp] (rigid), a few times cheaper than a solve."""
+        b = self._base
+        R_t = self.data.xmat[b].reshape(3, 3).T
+        T = np.array(T_world_x, float)
+        T[:3, :3] = R_t @ T[:3, :3]
+        T[:3, 3] = R_t @ (T[:3, 3] - self.data.xpos[b])
+        return T
 
     def cup_pose(self) -> np.ndarray:
         return self.body_pose("cup_link")
@@ -305,11 +349,16 @@ class Physics:
 
     def render_segmentation(self, camera: str | mujoco.MjvCamera = HEAD_CAMERA) -> np.ndarray:
         """(H, W, 2) int32 per pixel: (object id, `mjtObj` type) of what is seen, -1 for
-        nothing; the camera's resolution of `settings.camera`."""
+        nothing; the camera's resolution of `settings.camera`.
+
+        Geoms wholly outside the camera's view are left out of the frame first
+        (`cull_outside_view`): the same pixels, at a fraction of the software-GL cost
+        of the robot's meshes (its base alone has 21,000 triangles)."""
         cam = self.settings.camera
         renderer = self._renderer((cam.height, cam.width), True)
         renderer.update_scene(self.data, camera)
-        return renderer.render().astype(np.int32)
+        cull_outside_view(renderer.scene, self.model.geom_rbound, cam.width / cam.height)
+        return renderer.render()
 
     def close(self) -> None:
         for r in self._renderers.values():

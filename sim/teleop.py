@@ -268,7 +268,7 @@ class TeleopLoop:
         """The simulator's ground truth now (copies)."""
         p = self.physics
         cup = p.in_base(p.cup_pose()) if p.settings.furniture else None
-        goal_error = self.slave.controller.error(self.hold).position
+        goal_error = self.slave.controller.position_error(self.hold[:3, 3])
         return Truth(p.in_base(p.tcp_pose()), cup, p.joint_positions(), goal_error)
 
     def camera(self) -> CameraFrame:

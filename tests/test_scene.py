@@ -12,8 +12,9 @@ from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME, WRIST_FRAME
-from sim.physics import ROBOT_JOINTS, Physics
-from sim.scene import SceneSettings, base_pose_from_task, build_spec
+from sim import gl
+from sim.physics import ROBOT_JOINTS, Physics, cull_outside_view
+from sim.scene import HEAD_CAMERA, CameraSettings, SceneSettings, base_pose_from_task, build_spec
 
 
 @pytest.fixture(scope="module")
@@ -191,3 +192,28 @@ def test_named_quantities_are_copies(physics):
         physics.render(width=64, height=48), physics.render(width=64, height=48)
     )
     assert {*HEAD_JOINTS} <= set(physics.joint_names())
+
+
+def test_segmentation_without_the_geoms_out_of_view_is_the_full_segmentation(rng):
+    """The frustum cull leaves the segmentation pixel for pixel as MuJoCo renders the
+    whole scene, with the arm swung through the view and the head turned about, and it
+    does leave geoms out (always some: the base, below the camera)."""
+    settings = SceneSettings(camera=CameraSettings(width=160, height=120))
+    p = Physics(settings)
+    full = gl.renderer(p.model, 120, 160)
+    full.enable_segmentation_rendering()
+    m = p.model
+    culled = []
+    for _ in range(25):
+        p.reset()
+        arm = {n: rng.uniform(*m.joint(n).range) for n in ARM_JOINTS}
+        head = {n: rng.uniform(*m.joint(n).range) for n in HEAD_JOINTS}
+        p.set_joints({**arm, **head})
+        p.forward()
+        full.update_scene(p.data, HEAD_CAMERA)
+        np.testing.assert_array_equal(p.render_segmentation(), full.render())
+        full.update_scene(p.data, HEAD_CAMERA)
+        culled.append(cull_outside_view(full.scene, m.geom_rbound, 160 / 120))
+    full.close()
+    p.close()
+    assert min(culled) >= 1 and max(culled) > min(culled), culled
