@@ -122,8 +122,17 @@ def choose_backend() -> str | None:
     return None
 
 
-def renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
+def renderer(
+    model: mujoco.MjModel, height: int, width: int, segmentation: bool = False
+) -> mujoco.Renderer:
     """A `mujoco.Renderer` of `height` × `width` pixels, or `RenderingUnavailable`.
+
+    With `segmentation` it renders segmentation, into an offscreen buffer of its own
+    size without multisampling: MuJoCo draws segmentation without multisampling
+    anyway, so the pixels are the same, but software GL then neither clears nor
+    resolves the scene's 4-sample 1280 × 960 buffer for each frame (measured: 9.1 →
+    4.5 ms a 240 × 180 frame of a trial). The buffer's size and samples are the
+    model's visual settings when the renderer is made; they are restored after.
 
     With MUJOCO_GL unset and neither EGL nor OSMesa working, MuJoCo would take
     GLFW; without a display that cannot work, so the error comes first.
@@ -134,10 +143,19 @@ def renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
     display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
     if not backend and problems and not display:
         raise RenderingUnavailable(_unavailable("no display for GLFW"))
+    vis = model.vis
+    kept = (vis.global_.offwidth, vis.global_.offheight, vis.quality.offsamples)
+    if segmentation:
+        vis.global_.offwidth, vis.global_.offheight, vis.quality.offsamples = width, height, 0
     try:
-        return mujoco.Renderer(model, height, width)
+        made = mujoco.Renderer(model, height, width)
     except (mujoco.FatalError, ImportError, RuntimeError, OSError) as err:
         raise RenderingUnavailable(_unavailable(f"MUJOCO_GL={backend!r}: {err}")) from err
+    finally:
+        vis.global_.offwidth, vis.global_.offheight, vis.quality.offsamples = kept
+    if segmentation:
+        made.enable_segmentation_rendering()
+    return made
 
 
 def _unavailable(reason: str) -> str:

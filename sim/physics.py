@@ -329,9 +329,7 @@ class Physics:
         key = (*size, segmentation)
         renderer = self._renderers.get(key)
         if renderer is None:
-            renderer = gl.renderer(self.model, *size)
-            if segmentation:
-                renderer.enable_segmentation_rendering()
+            renderer = gl.renderer(self.model, *size, segmentation=segmentation)
             self._renderers[key] = renderer
         return renderer
 

@@ -90,3 +90,24 @@ def test_probing_again_keeps_an_open_renderer_working():
         np.testing.assert_array_equal(physics.render(width=64, height=48), before)
     finally:
         physics.close()
+
+
+def test_a_segmentation_renderer_leaves_the_models_visual_settings_as_they_were():
+    """Its own small buffer without multisampling is set up for it alone: a renderer
+    made after it still gets the model's 1280 × 960, 4-sample buffer."""
+    from sim.physics import Physics
+
+    physics = Physics()
+    vis = physics.model.vis
+    before = (vis.global_.offwidth, vis.global_.offheight, vis.quality.offsamples)
+    try:
+        seg = gl.renderer(physics.model, 48, 64, segmentation=True)
+        seg.update_scene(physics.data, "head_camera")
+        ids = seg.render()
+        seg.close()
+        assert ids.shape == (48, 64, 2) and (ids[..., 0] >= 0).any()
+        assert (vis.global_.offwidth, vis.global_.offheight, vis.quality.offsamples) == before
+        big = gl.renderer(physics.model, before[1], before[0])  # the whole buffer still fits
+        big.close()
+    finally:
+        physics.close()

@@ -12,7 +12,6 @@ from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME, WRIST_FRAME
-from sim import gl
 from sim.physics import ROBOT_JOINTS, Physics, cull_outside_view
 from sim.scene import HEAD_CAMERA, CameraSettings, SceneSettings, base_pose_from_task, build_spec
 
@@ -195,12 +194,13 @@ def test_named_quantities_are_copies(physics):
 
 
 def test_segmentation_without_the_geoms_out_of_view_is_the_full_segmentation(rng):
-    """The frustum cull leaves the segmentation pixel for pixel as MuJoCo renders the
-    whole scene, with the arm swung through the view and the head turned about, and it
-    does leave geoms out (always some: the base, below the camera)."""
+    """The frustum cull and the segmentation's own small buffer without multisampling
+    leave the segmentation pixel for pixel as MuJoCo renders the whole scene, with the
+    arm swung through the view and the head turned about; and the cull does leave
+    geoms out (always some: the base, below the camera)."""
     settings = SceneSettings(camera=CameraSettings(width=160, height=120))
     p = Physics(settings)
-    full = gl.renderer(p.model, 120, 160)
+    full = mujoco.Renderer(p.model, 120, 160)  # the scene's own 4-sample 1280 × 960 buffer
     full.enable_segmentation_rendering()
     m = p.model
     culled = []
