@@ -45,6 +45,21 @@ def _pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
     return T
 
 
+def can_collide(model: mujoco.MjModel) -> bool:
+    """Whether any two geoms of different bodies pass MuJoCo's contype/conaffinity
+    test, i.e. whether a contact can ever arise.
+
+    Without furniture (the workspace recording) none can: the robot's geoms touch
+    table and cup only, never each other or the floor (`sim.robot_spec`). Contact
+    detection is then turned off (`Physics`), which leaves the physics as it was but
+    skips the collision pipeline's broadphase over the robot's bodies each step.
+    """
+    ct, ca = model.geom_contype, model.geom_conaffinity
+    touch = ((ct[:, None] & ca[None, :]) | (ca[:, None] & ct[None, :])) != 0
+    body = model.geom_bodyid
+    return bool((touch & (body[:, None] != body[None, :])).any())
+
+
 def cull_outside_view(scene: mujoco.MjvScene, rbound: np.ndarray, aspect: float) -> int:
     """Leave out of `scene` every model geom whose bounding sphere lies wholly outside
     the view frustum of its camera (perspective, `aspect` = width / height); returns
@@ -89,8 +104,10 @@ class Physics:
         self.settings = settings or SceneSettings()
         self.spec = build_spec(self.settings)
         self.model = self.spec.compile()
-        self.data = mujoco.MjData(self.model)
         m = self.model
+        if not can_collide(m):
+            m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        self.data = mujoco.MjData(m)
         self._joint_names = [m.joint(i).name for i in range(m.njnt)]
         self._actuator_names = [m.actuator(i).name for i in range(m.nu)]
         self._body_names = [m.body(i).name for i in range(m.nbody)]

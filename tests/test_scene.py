@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME, WRIST_FRAME
-from sim.physics import ROBOT_JOINTS, Physics, cull_outside_view
+from sim.physics import ROBOT_JOINTS, Physics, can_collide, cull_outside_view
 from sim.scene import HEAD_CAMERA, CameraSettings, SceneSettings, base_pose_from_task, build_spec
 
 
@@ -217,3 +217,27 @@ def test_segmentation_without_the_geoms_out_of_view_is_the_full_segmentation(rng
     full.close()
     p.close()
     assert min(culled) >= 1 and max(culled) > min(culled), culled
+
+
+def test_contact_detection_is_off_only_where_no_geoms_can_touch():
+    """With furniture a contact can arise (the cup stands on the table); without, no
+    two geoms pass the contype/conaffinity test, so `Physics` turns contact detection
+    off, and the robot moves exactly as with it on."""
+    furnished = Physics()
+    assert can_collide(furnished.model)
+    assert not furnished.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    furnished.close()
+    free = Physics(SceneSettings(furniture=False))
+    assert not can_collide(free.model)
+    assert free.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    start = free.get_state()
+    free.command({"arm_1_joint": 1.5, "arm_4_joint": 0.3, LIFT_JOINT: 0.2})
+    free.step(300)
+    off = free.get_state()
+    free.set_state(start)
+    free.command({"arm_1_joint": 1.5, "arm_4_joint": 0.3, LIFT_JOINT: 0.2})
+    free.model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    free.step(300)
+    np.testing.assert_array_equal(free.get_state(), off)
+    assert np.abs(off - start).max() > 0.1  # the arm did move
+    free.close()
