@@ -249,17 +249,15 @@ class WholeBodyController:
         return self.configuration.q[self._head].copy()
 
     def frame_pose(self) -> np.ndarray:
-        """`T_base_frame` (4, 4) of the controlled frame at the commanded joints (read
-        from the configuration's kinematics, which mink updates with every command)."""
-        d = self.configuration.data
-        T = np.eye(4)
-        T[:3, :3] = d.site_xmat[self._site].reshape(3, 3)
-        T[:3, 3] = d.site_xpos[self._site]
-        return T
+        """`T_base_frame` (4, 4) of the controlled frame at the commanded joints."""
+        return self.configuration.get_transform_frame_to_world(
+            self.settings.frame, "site"
+        ).as_matrix()
 
     def position_error(self, p_base_goal: np.ndarray) -> float:
         """Distance [m] of the controlled frame (the command) to a goal position (3,)
-        in `base_footprint`: `error(...).position` without the rotation."""
+        in `base_footprint`: `error(...).position` without the rotation, read from the
+        configuration's kinematics (which mink updates with every command)."""
         return float(np.linalg.norm(p_base_goal - self.configuration.data.site_xpos[self._site]))
 
     def error(self, T_base_goal: np.ndarray) -> TrackingError:
