@@ -176,6 +176,7 @@ class WholeBodyController:
         self.model = ik_model(robot or RobotSettings())
         m = self.model
         self.configuration = mink.Configuration(m)
+        self._site = int(m.site(s.frame).id)
         self._qadr = {
             n: int(m.joint(n).qposadr[0]) for n in (LIFT_JOINT, *ARM_JOINTS, *HEAD_JOINTS)
         }
@@ -253,10 +254,16 @@ class WholeBodyController:
             self.settings.frame, "site"
         ).as_matrix()
 
+    def position_error(self, p_base_goal: np.ndarray) -> float:
+        """Distance [m] of the controlled frame (the command) to a goal position (3,)
+        in `base_footprint`: `error(...).position` without the rotation, read from the
+        configuration's kinematics (which mink updates with every command)."""
+        return float(np.linalg.norm(p_base_goal - self.configuration.data.site_xpos[self._site]))
+
     def error(self, T_base_goal: np.ndarray) -> TrackingError:
         T = self.frame_pose()
         angle = Rotation.from_matrix(T_base_goal[:3, :3] @ T[:3, :3].T).magnitude()
-        return TrackingError(float(np.linalg.norm(T_base_goal[:3, 3] - T[:3, 3])), float(angle))
+        return TrackingError(self.position_error(T_base_goal[:3, 3]), float(angle))
 
     def step(self, T_base_goal: np.ndarray) -> None:
         """One control period toward `T_base_goal` (4, 4); updates the joint command."""

@@ -12,8 +12,8 @@ from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME, WRIST_FRAME
-from sim.physics import ROBOT_JOINTS, Physics
-from sim.scene import SceneSettings, base_pose_from_task, build_spec
+from sim.physics import ROBOT_JOINTS, Physics, can_collide, cull_outside_view
+from sim.scene import HEAD_CAMERA, CameraSettings, SceneSettings, base_pose_from_task, build_spec
 
 
 @pytest.fixture(scope="module")
@@ -191,3 +191,53 @@ def test_named_quantities_are_copies(physics):
         physics.render(width=64, height=48), physics.render(width=64, height=48)
     )
     assert {*HEAD_JOINTS} <= set(physics.joint_names())
+
+
+def test_segmentation_without_the_geoms_out_of_view_is_the_full_segmentation(rng):
+    """The frustum cull and the segmentation's own small buffer without multisampling
+    leave the segmentation pixel for pixel as MuJoCo renders the whole scene, with the
+    arm swung through the view and the head turned about; and the cull does leave
+    geoms out (always some: the base, below the camera)."""
+    settings = SceneSettings(camera=CameraSettings(width=160, height=120))
+    p = Physics(settings)
+    full = mujoco.Renderer(p.model, 120, 160)  # the scene's own 4-sample 1280 × 960 buffer
+    full.enable_segmentation_rendering()
+    m = p.model
+    culled = []
+    for _ in range(25):
+        p.reset()
+        arm = {n: rng.uniform(*m.joint(n).range) for n in ARM_JOINTS}
+        head = {n: rng.uniform(*m.joint(n).range) for n in HEAD_JOINTS}
+        p.set_joints({**arm, **head})
+        p.forward()
+        full.update_scene(p.data, HEAD_CAMERA)
+        np.testing.assert_array_equal(p.render_segmentation(), full.render())
+        full.update_scene(p.data, HEAD_CAMERA)
+        culled.append(cull_outside_view(full.scene, m.geom_rbound, 160 / 120))
+    full.close()
+    p.close()
+    assert min(culled) >= 1 and max(culled) > min(culled), culled
+
+
+def test_contact_detection_is_off_only_where_no_geoms_can_touch():
+    """With furniture a contact can arise (the cup stands on the table); without, no
+    two geoms pass the contype/conaffinity test, so `Physics` turns contact detection
+    off, and the robot moves exactly as with it on."""
+    furnished = Physics()
+    assert can_collide(furnished.model)
+    assert not furnished.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    furnished.close()
+    free = Physics(SceneSettings(furniture=False))
+    assert not can_collide(free.model)
+    assert free.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    start = free.get_state()
+    free.command({"arm_1_joint": 1.5, "arm_4_joint": 0.3, LIFT_JOINT: 0.2})
+    free.step(300)
+    off = free.get_state()
+    free.set_state(start)
+    free.command({"arm_1_joint": 1.5, "arm_4_joint": 0.3, LIFT_JOINT: 0.2})
+    free.model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    free.step(300)
+    np.testing.assert_array_equal(free.get_state(), off)
+    assert np.abs(off - start).max() > 0.1  # the arm did move
+    free.close()
