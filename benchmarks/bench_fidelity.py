@@ -127,8 +127,12 @@ def main() -> int:
     outside = np.any((q < kin.arm_lower - 1e-3) | (q > kin.arm_upper + 1e-3), axis=1)
     if outside.any():  # `itcm build` refuses them: the figures are of the others
         print(f"{outside.sum()} samples past a joint limit (> 1 mrad) left out")
+        counts = tuple(int((~outside[rows]).sum()) for _, rows in rec.parts())
         rec = dataclasses.replace(
-            rec, positions=rec.positions[~outside], stamps=rec.stamps[~outside]
+            rec,
+            positions=rec.positions[~outside],
+            stamps=rec.stamps[~outside],
+            counts=counts if rec.counts else (),
         )
     f = fidelity(rec, kin, height)
     print(f"{f['samples']} samples, {f['cells']} cells")

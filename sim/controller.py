@@ -25,6 +25,15 @@ bench_fidelity.py` gives the recording-level figures):
   to 1 mm and the tilt to 0.2° while x/y fell 0.31 m short. Reachable goals are
   tracked as before (≤ 1 cm, ≤ 2° in 1 s; `tests/test_controller.py`).
 
+Where the yaw swing drives the wrist (`arm_5`/`arm_7`) with `arm_1`/`arm_3` into
+their limits, a yaw weighted like roll and pitch (1, 1, 10 : 10, 10, 10) made the QP
+escape by a reconfiguration of the whole arm: replayed kinematically from the 7
+worst episodes of the thesis-length sweep (the recorded joints 2 s before, the
+recorded pen stream for 12 s), the TCP rose or fell by 121–699 mm and tilted up to
+79°. Letting the yaw give way first (yaw 1 against roll and pitch 10) and holding
+the height harder (z 30) kept it to ≤ 8 mm and ≤ 0.8° in all seven (yaw 0.3 with
+z 10: ≤ 7 mm, ≤ 0.4°; yaw 1 with z 10: ≤ 46 mm).
+
 The weights are the choice: they never make the QP infeasible. They are the
 recording's (`LEVEL_HOLDING`, `sim.recorder.RecordSettings`' default and
 `scenarios/workspace_sweep.toml`). The class defaults stay position first (1, 1, 1
@@ -91,6 +100,9 @@ class ControllerSettings:
             axes for a level goal); z ≫ x, y holds the height where x/y fall short.
         orientation_cost: task weight [1/rad]; ≫ the x/y weight holds the commanded
             orientation where the goal is out of reach (measured: module docstring).
+        yaw_cost: weight [1/rad] of the rotation about the controlled frame's z axis
+            (a level TCP's yaw); None: `orientation_cost`. Below it, the yaw gives way
+            first where the wrist meets its limits (measured: module docstring).
         posture_cost: weight of a pull toward `posture` in the null space [1/rad].
         lm_damping: Levenberg–Marquardt damping of the frame task.
         use_lift: solve for the lift too (else it is held where it is).
@@ -108,6 +120,7 @@ class ControllerSettings:
     frame: str = TCP_FRAME
     position_cost: tuple[float, float, float] = (1.0, 1.0, 1.0)
     orientation_cost: float = 0.05
+    yaw_cost: float | None = None
     posture_cost: float = 1e-3
     lm_damping: float = 1e-3
     use_lift: bool = False
@@ -127,7 +140,9 @@ class ControllerSettings:
             raise InvalidSetting(f"controller posture needs 7 values, got {self.posture}")
 
 
-LEVEL_HOLDING = ControllerSettings(position_cost=(1.0, 1.0, 10.0), orientation_cost=10.0)
+LEVEL_HOLDING = ControllerSettings(
+    position_cost=(1.0, 1.0, 30.0), orientation_cost=10.0, yaw_cost=1.0
+)
 """The recording's weights: out of reach the TCP falls short in x/y, level and at height."""
 
 
@@ -196,7 +211,13 @@ class WholeBodyController:
             frame_name=s.frame,
             frame_type="site",
             position_cost=np.asarray(s.position_cost),
-            orientation_cost=s.orientation_cost,
+            orientation_cost=np.array(
+                [
+                    s.orientation_cost,
+                    s.orientation_cost,
+                    s.orientation_cost if s.yaw_cost is None else s.yaw_cost,
+                ]
+            ),
             lm_damping=s.lm_damping,
         )
         dof = {n: int(m.joint(n).dofadr[0]) for n in (LIFT_JOINT, *HEAD_JOINTS)}

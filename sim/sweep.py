@@ -13,9 +13,12 @@ the tracking error the operator sees. Three strategies:
   off along the line until the lag clears. A line is done at its far end (felt, or
   the device's limit); the pen then steps to the next line; where a step or a whole
   line lags, or at the device's depth limit, a new pass starts back the other way,
-  between the earlier lines (golden-ratio offsets). Shards are sessions: shard j
-  of J starts at line (j + ½)/J of pass j, its yaw from the seed, so the same
-  scenario, seed and shard count give the same recording.
+  between the earlier lines (golden-ratio offsets). The operator also watches the
+  gripper's yaw: where it stays more than `feel_yaw` behind the pen's (the wrist at
+  its limit; the level-holding controller lets the yaw give way first) the swing
+  turns back toward it, so the swing keeps to the yaws the arm reaches there.
+  Shards are sessions: shard j of J starts at line (j + ½)/J of pass j, its yaw
+  from the seed, so the same scenario, seed and shard count give the same recording.
 - `raster`: open loop, boustrophedon lines across the workspace width, the line
   spacing one map cell in slave metres; the yaw swings sinusoidally through its range while
   the pen moves, slow enough that every cell along a line sees every yaw bin.
@@ -63,6 +66,9 @@ class SweepSettings:
         yaw_rate: `edge`'s yaw swing speed [rad/s] (our guess: a slow wrist turn).
         feel_error: `edge`'s tracking error [m] at which the operator sees the arm
             lag and backs off (our guess: a clear lag on the camera, 3 cm).
+        feel_yaw: `edge`'s yaw lag [rad] of the gripper behind the pen at which the
+            operator turns the swing back (our guess: 0.2 rad, a turn as clearly
+            seen as the 3 cm lag).
         settle: `edge`'s wait [s] after turning the yaw back before judging that the
             position is out of reach (a reaction time plus the yaw's way back).
         reaction: [s] how often the operator acts on what it sees (OPERATOR-MODELS.md:
@@ -79,13 +85,14 @@ class SweepSettings:
     seed: int = 0
     yaw_rate: float = 1.0
     feel_error: float = 0.03
+    feel_yaw: float = 0.2
     settle: float = 0.6
     reaction: float = 0.2
     grab: float = 0.5
 
     def __post_init__(self) -> None:
         positive = (self.line_spacing, self.speed, self.yaw_period, self.yaw_rate)
-        if min(positive) <= 0 or self.feel_error <= 0 or self.reaction <= 0:
+        if min(positive) <= 0 or min(self.feel_error, self.feel_yaw, self.reaction) <= 0:
             raise InvalidSetting(f"sweep spacing, speeds, periods and errors must be > 0: {self}")
         if self.grab < 0 or self.settle < 0:
             raise InvalidSetting(f"sweep grab and settle must be ≥ 0 s: {self}")
@@ -213,23 +220,24 @@ class Session(ABC):
     def __init__(self, sweep: Sweep, start: float) -> None:
         self.sweep, self.start = sweep, float(start)
 
-    def pen(self, t: np.ndarray, error: float) -> PenSamples:
+    def pen(self, t: np.ndarray, error: float, yaw_lag: float = 0.0) -> PenSamples:
         """Pen signals at times t (N,) [s], the next reaction period, given the
-        position tracking `error` [m] the operator sees at t[0]; the clutch is open
-        for the first `grab` seconds of the session."""
-        samples = self._pen(np.asarray(t, float), float(error))
+        position tracking `error` [m] and the gripper's `yaw_lag` [rad] (pen yaw minus
+        gripper yaw, wrapped to ±π) the operator sees at t[0]; the clutch is open for
+        the first `grab` seconds of the session."""
+        samples = self._pen(np.asarray(t, float), float(error), float(yaw_lag))
         coupled = samples.t >= self.start + self.sweep.settings.grab
         return PenSamples(samples.t, samples.position, samples.rpy, coupled, samples.gripper)
 
     @abstractmethod
-    def _pen(self, t: np.ndarray, error: float) -> PenSamples:
+    def _pen(self, t: np.ndarray, error: float, yaw_lag: float) -> PenSamples:
         """The strategy's pen signals at times t, before the clutch of `grab`."""
 
 
 class OpenLoop(Session):
     """A raster or random sweep: the schedule, blind to the error."""
 
-    def _pen(self, t: np.ndarray, error: float) -> PenSamples:
+    def _pen(self, t: np.ndarray, error: float, yaw_lag: float) -> PenSamples:
         return self.sweep.pen(t)
 
 
@@ -299,6 +307,11 @@ class EdgeOperator(Session):
             self._judge_at = None
             self._backing_since = t
 
+    def _feel_yaw(self, yaw_lag: float) -> None:
+        """The swing turns toward the gripper's yaw when it lags by over `feel_yaw`."""
+        if abs(yaw_lag) > self.sweep.settings.feel_yaw:
+            self._dir_yaw = -math.copysign(1.0, yaw_lag)
+
     def _turn_line(self) -> None:
         """Back along the line; after its second end, on to the next line."""
         self._dir_y = -self._dir_y
@@ -351,9 +364,11 @@ class EdgeOperator(Session):
             self._dir_yaw = -self._dir_yaw
         self._t += dt
 
-    def _pen(self, t: np.ndarray, error: float) -> PenSamples:
+    def _pen(self, t: np.ndarray, error: float, yaw_lag: float) -> PenSamples:
         if len(t):
             self._feel(float(t[0]), error)
+            if float(t[0]) >= self.start + self.sweep.settings.grab:
+                self._feel_yaw(yaw_lag)
         knots = [self._previous, (self._t, self._x, self._y, self._yaw)]
         while len(t) and self._t < t[-1]:
             self._advance()
@@ -385,10 +400,15 @@ class SweepOperator:
         self._finished = False
 
     def act(self, percept: Percept, t: np.ndarray) -> PenSamples:
-        """The session's pen samples at times t (N,) [s], reacting to the lag seen now."""
+        """The session's pen samples at times t (N,) [s], reacting to the lag seen now:
+        the position lag and the gripper's yaw behind the pen's (the master frame's
+        axes are the slave's, `sim.master`)."""
         sample = 1.0 / self.session.sweep.master.rate_hz  # [s]
         self._finished = bool(t[-1] + 1.5 * sample >= self.end)  # the next would be past it
-        return self.session.pen(t, percept.truth.goal_error)
+        pen, tcp = percept.master.T_m_pen, percept.truth.T_base_tcp
+        lag = math.atan2(pen[1, 0], pen[0, 0]) - math.atan2(tcp[1, 0], tcp[0, 0])
+        lag = (lag + math.pi) % (2 * math.pi) - math.pi
+        return self.session.pen(t, percept.truth.goal_error, lag)
 
     @property
     def finished(self) -> bool:

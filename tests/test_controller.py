@@ -100,6 +100,33 @@ def test_the_old_weights_tilt_the_tcp_out_of_reach(physics):
     assert _tilt(physics.in_base(physics.tcp_pose())) > np.radians(10.0)
 
 
+def test_at_the_wrist_limits_the_yaw_gives_way_not_the_height():
+    """A state of the thesis-length sweep (arm_5 and arm_7 at their limits, TCP level at
+    (0.69, -0.25) m): the yaw turned on by 2 rad at the edge operator's 1 rad/s. With
+    the yaw weighted like roll and pitch (and z 10) the QP reconfigured the arm and the
+    TCP rose by 0.2 m and tilted 17°; with `LEVEL_HOLDING` the yaw falls short."""
+    q0 = np.array([1.883, -0.645, 1.392, 1.071, -2.063, 0.486, -2.064])
+    like_roll = ControllerSettings(
+        position_cost=(1.0, 1.0, 10.0), orientation_cost=LEVEL_HOLDING.orientation_cost
+    )
+    results = {}
+    for name, settings in (("like roll", like_roll), ("level holding", LEVEL_HOLDING)):
+        controller = WholeBodyController(settings)
+        controller.reset(LIFT, q0)
+        yaw0 = np.arctan2(*controller.frame_pose()[[1, 0], 0])
+        rise, tilt = 0.0, 0.0
+        for k in range(200):  # 4 s at 50 Hz: 2 s of turning, 2 s held
+            (T_goal,) = _level_goals(np.array([[0.691, -0.245, yaw0 + min(k / 50, 2.0)]]))
+            controller.step(T_goal)
+            T = controller.frame_pose()
+            rise, tilt = max(rise, abs(T[2, 3] - HEIGHT)), max(tilt, _tilt(T))
+        results[name] = (rise, tilt, controller.error(T_goal).orientation)
+    assert results["like roll"][0] > 0.1, results
+    assert results["level holding"][0] <= 0.01, results
+    assert results["level holding"][1] <= np.radians(2.0), results
+    assert results["level holding"][2] > 0.5, results  # the yaw gave way
+
+
 def test_the_controller_sees_the_head_where_the_scene_points_it(physics):
     physics.reset()
     head = np.array([0.6, -0.5])  # turned right and down, as at a task on the right

@@ -17,16 +17,18 @@ RASTER_MASTER = MasterSettings(scale=8.0)  # 1.28 m lines
 RASTER = SweepSettings(strategy="raster", line_spacing=0.05)
 
 
-def _run(session, seconds, error_of, period=0.2, rate=1000.0):
-    """Drive a session in closed loop: `error_of(goals)` gives the error seen at
-    the start of each period from the goals of the period before."""
+def _run(session, seconds, error_of, period=0.2, rate=1000.0, yaw_lag_of=None):
+    """Drive a session in closed loop: `error_of(goals, pen)` gives the error seen at
+    the start of each period from the goals of the period before (and `yaw_lag_of`,
+    if given, the gripper's yaw lag)."""
     device = MasterDevice(MASTER)
-    pens, error = [], 0.0
+    pens, error, lag = [], 0.0, 0.0
     for start in np.arange(session.start, session.start + seconds, period):
         t = start + np.arange(round(period * rate)) / rate
-        pen = session.pen(t, error)
+        pen = session.pen(t, error, lag)
         pens.append(pen)
         error = error_of(device.goal(pen.position, pen.rpy), pen)
+        lag = yaw_lag_of(pen) if yaw_lag_of else 0.0
     cat = {f: np.concatenate([getattr(p, f) for p in pens]) for f in ("t", "position", "rpy")}
     coupled = np.concatenate([p.coupled for p in pens])
     goals = device.goal(cat["position"], cat["rpy"])
@@ -93,6 +95,25 @@ def test_edge_operator_turns_the_yaw_back_before_the_line():
     assert yaw.max() <= 0.5 + s.yaw_rate * 2 * s.reaction + 1e-9
     assert yaw.min() < MASTER.yaw_limits[0] + 0.1
     assert np.ptp(goals[:, 1, 3]) == pytest.approx(2 * MASTER.half_workspace[1] * MASTER.scale)
+
+
+def test_edge_operator_keeps_the_swing_to_the_yaws_the_gripper_follows():
+    """The gripper turns no further than 0.5 rad (its wrist at a limit), without a
+    position lag: the swing turns back where the gripper's yaw stays behind."""
+    s = SweepSettings()
+
+    def yaw_lag_of(pen):
+        return float(pen.rpy[-1, 2] - min(pen.rpy[-1, 2], 0.5))
+
+    session = Sweep(MASTER, s, 300.0).session(0.0)
+    pen, _, _ = _run(session, 300.0, lambda g, p: 0.0, rate=100.0, yaw_lag_of=yaw_lag_of)
+    yaw = pen["rpy"][:, 2]
+    yaw = yaw[np.argmax(yaw <= 0.5) :]
+    assert yaw.max() <= 0.5 + s.feel_yaw + s.yaw_rate * 2 * s.reaction + 1e-9
+    assert yaw.max() > 0.5 + s.feel_yaw  # it turned on the lag it saw, not before
+    assert yaw.min() < MASTER.yaw_limits[0] + 0.1
+    unseen, _, _ = _run(Sweep(MASTER, s, 300.0).session(0.0), 300.0, lambda g, p: 0.0, rate=100.0)
+    assert unseen["rpy"][:, 2].max() > MASTER.yaw_limits[1] - 0.1
 
 
 def test_edge_sessions_are_seeded_and_shards_start_on_their_own_lines():
@@ -175,6 +196,8 @@ def test_sweep_settings_are_checked():
         SweepSettings(yaw_span=1.5)
     with pytest.raises(InvalidSetting):
         SweepSettings(feel_error=0.0)
+    with pytest.raises(InvalidSetting):
+        SweepSettings(feel_yaw=-0.1)
     with pytest.raises(InvalidSetting):
         SweepSettings(grab=-1.0)
     with pytest.raises(InvalidSetting):
