@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from itcm.errors import InvalidSetting
+from itcm.grid import matrix_from_rpy
 from sim.master import MasterDevice, MasterSettings
 from sim.sweep import Sweep, SweepSettings
 
@@ -221,3 +222,35 @@ def test_sweep_operator_plays_the_session_until_its_end():
     assert not operator.finished
     operator.act(percept, t + 1.0)  # its last sample is the schedule's last before 2 s
     assert operator.finished
+
+
+def test_sweep_operator_sees_the_gripper_yaw_behind_the_pen():
+    """The yaw lag it reacts to is the pen's yaw minus the gripper's, seen in the
+    percept: with the gripper 0.5 rad behind, the swing turns back toward it."""
+    from sim.sweep import SweepOperator
+
+    def yawed(angle):
+        T = np.eye(4)
+        T[:3, :3] = matrix_from_rpy(np.array([[0.0, 0.0, angle]]))[0]
+        return T
+
+    s = SweepSettings()
+    yaws = {}
+    for gripper in (1.0, 0.5, 1.5):
+        session = Sweep(MASTER, s, 100.0).session(0.0)
+        operator = SweepOperator(session, 100.0)
+        t = 0.6 + np.arange(0.0, s.reaction, 0.001)  # after the grab
+        start = operator.act(_percept(yawed(1.0), yawed(1.0)), t).rpy[-1, 2]
+        pen = operator.act(_percept(yawed(1.0), yawed(gripper)), t + s.reaction)
+        yaws[gripper] = (pen.rpy[-1, 2] - start) / s.reaction
+    step = 0.01 / s.reaction * s.yaw_rate  # one 10-ms state step of the period
+    assert yaws[0.5] == pytest.approx(-s.yaw_rate, abs=step + 1e-9)  # turned toward it
+    assert yaws[1.5] == pytest.approx(s.yaw_rate, abs=step + 1e-9)
+    assert abs(yaws[1.0]) == pytest.approx(s.yaw_rate, abs=step + 1e-9)
+
+
+def _percept(T_m_pen, T_base_tcp):
+    from sim.teleop import MasterState, Percept, Truth
+
+    truth = Truth(T_base_tcp, None, np.zeros(17), goal_error=0.0)
+    return Percept(0.0, MasterState(T_m_pen, True, False, np.zeros(3)), None, truth)
