@@ -32,7 +32,11 @@ worst episodes of the thesis-length sweep (the recorded joints 2 s before, the
 recorded pen stream for 12 s), the TCP rose or fell by 121–699 mm and tilted up to
 79°. Letting the yaw give way first (yaw 1 against roll and pitch 10) and holding
 the height harder (z 30) kept it to ≤ 8 mm and ≤ 0.8° in all seven (yaw 0.3 with
-z 10: ≤ 7 mm, ≤ 0.4°; yaw 1 with z 10: ≤ 46 mm).
+z 10: ≤ 7 mm, ≤ 0.4°; yaw 1 with z 10: ≤ 46 mm). The thesis' scenario
+(`scenarios/workspace_sweep.toml`) records with them; `LEVEL_HOLDING` keeps yaw 10
+and z 10 for the short default sweep, which meets the height target with them (std
+5.5 mm; 2.1 mm with yaw 1, z 30): with yaw 1 the table-aware best pose of its
+4-minute map no longer picked the cup (4 cm and 8° short; `tests/test_pipeline.py`).
 
 The weights are the choice: they never make the QP infeasible. They are the
 recording's (`LEVEL_HOLDING`, `sim.recorder.RecordSettings`' default and
@@ -140,9 +144,7 @@ class ControllerSettings:
             raise InvalidSetting(f"controller posture needs 7 values, got {self.posture}")
 
 
-LEVEL_HOLDING = ControllerSettings(
-    position_cost=(1.0, 1.0, 30.0), orientation_cost=10.0, yaw_cost=1.0
-)
+LEVEL_HOLDING = ControllerSettings(position_cost=(1.0, 1.0, 10.0), orientation_cost=10.0)
 """The recording's weights: out of reach the TCP falls short in x/y, level and at height."""
 
 

@@ -9,10 +9,12 @@ import pytest
 from itcm.errors import InvalidSetting
 from itcm.grid import matrix_from_rpy
 from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT
+from sim.commands.record import record_settings
 from sim.controller import LEVEL_HOLDING, ControllerSettings, WholeBodyController
 from sim.physics import Physics
 from sim.scene import SceneSettings
 from sim.slave import Slave
+from tests.paths import SCENARIOS
 
 FREE_SPACE = SceneSettings(furniture=False, base_pose=(0.0, 0.0, 0.0))
 LIFT = FREE_SPACE.lift
@@ -103,14 +105,14 @@ def test_the_old_weights_tilt_the_tcp_out_of_reach(physics):
 def test_at_the_wrist_limits_the_yaw_gives_way_not_the_height():
     """A state of the thesis-length sweep (arm_5 and arm_7 at their limits, TCP level at
     (0.69, -0.25) m): the yaw turned on by 2 rad at the edge operator's 1 rad/s. With
-    the yaw weighted like roll and pitch (and z 10) the QP reconfigured the arm and the
-    TCP rose by 0.2 m and tilted 17°; with `LEVEL_HOLDING` the yaw falls short."""
+    the yaw weighted like roll and pitch (`LEVEL_HOLDING`) the QP reconfigured the arm
+    and the TCP rose by 0.2 m and tilted 17°; with the thesis scenario's weights (yaw
+    1, z 30) the yaw falls short."""
     q0 = np.array([1.883, -0.645, 1.392, 1.071, -2.063, 0.486, -2.064])
-    like_roll = ControllerSettings(
-        position_cost=(1.0, 1.0, 10.0), orientation_cost=LEVEL_HOLDING.orientation_cost
-    )
+    thesis = record_settings(str(SCENARIOS / "workspace_sweep.toml")).controller
+    assert thesis.yaw_cost < thesis.orientation_cost
     results = {}
-    for name, settings in (("like roll", like_roll), ("level holding", LEVEL_HOLDING)):
+    for name, settings in (("like roll", LEVEL_HOLDING), ("yaw first", thesis)):
         controller = WholeBodyController(settings)
         controller.reset(LIFT, q0)
         yaw0 = np.arctan2(*controller.frame_pose()[[1, 0], 0])
@@ -122,9 +124,9 @@ def test_at_the_wrist_limits_the_yaw_gives_way_not_the_height():
             rise, tilt = max(rise, abs(T[2, 3] - HEIGHT)), max(tilt, _tilt(T))
         results[name] = (rise, tilt, controller.error(T_goal).orientation)
     assert results["like roll"][0] > 0.1, results
-    assert results["level holding"][0] <= 0.01, results
-    assert results["level holding"][1] <= np.radians(2.0), results
-    assert results["level holding"][2] > 0.5, results  # the yaw gave way
+    assert results["yaw first"][0] <= 0.01, results
+    assert results["yaw first"][1] <= np.radians(2.0), results
+    assert results["yaw first"][2] > 0.5, results  # the yaw gave way
 
 
 def test_the_controller_sees_the_head_where_the_scene_points_it(physics):
