@@ -11,7 +11,8 @@ import pytest
 
 from itcm.taskmap import BasePose
 from sim.master import MasterDevice
-from sim.operator.human import HumanOperator, OperatorSettings
+from sim.operator.frames import FrameSettings
+from sim.operator.human import HumanOperator, OperatorSettings, SceneKnowledge
 from sim.operator.participant import Participant
 from sim.operator.trial import (
     TRIAL_MASTER,
@@ -83,3 +84,68 @@ def test_same_seed_same_trial(tmp_path, short):
     c = run_trial(short, EXPERT, 1, 1, 6)
     assert json.dumps(c) != json.dumps(a)  # another seed, another trial
     assert a["failure"] == "time limit 2 s" and a["sim_seconds"] == pytest.approx(2.0)
+
+
+ITCM_HIGH = BasePose(-0.4, -0.05, -0.3927, 0.0297, 0.0)
+"""ITCM-high of the demo map (`itcm plan` on a 4-min level sweep): the cup 0.40 m
+from the base, the arm's home pose behind it."""
+
+
+def test_coupling_does_not_sweep_the_cup():
+    """The operator raises the pen before coupling: from ITCM-high the arm rises to
+    `couple_at` over the cup instead of sweeping through it to the pen's centre."""
+    physics = Physics(resolve_pose(ITCM_HIGH, TrialScenario()))
+    physics.look_at(np.array([0.0, -0.075, 0.37]))
+    cup0 = physics.cup_pose()[:3, 3].copy()
+    settings = OperatorSettings()
+    operator = HumanOperator(
+        settings, Participant(0), 1, TRIAL_MASTER, scene_knowledge(physics.model), 0
+    )
+    tcp = []
+
+    class Track:
+        def period(self, loop) -> None:
+            tcp.append(physics.in_base(physics.tcp_pose())[:3, 3].copy())
+
+        def close(self) -> None:
+            return None
+
+    with SegmentationLoop(
+        operator,
+        MasterDevice(TRIAL_MASTER),
+        Slave(physics),
+        [Track()],
+        LoopSettings(perception=True),
+    ) as loop:
+        while "watch" not in operator.outcome.phase_times:
+            loop.update()
+        loop.run(1.5)
+        cup1 = physics.cup_pose()[:3, 3].copy()
+    physics.close()
+    assert np.linalg.norm(cup1 - cup0) < 1e-3
+    assert operator.outcome.phase_times["watch"] >= settings.strategy.reaction
+    closest = np.linalg.norm(np.array(tcp) - settings.strategy.couple_at, axis=1).min()
+    assert closest < 0.05
+
+
+def _knowledge() -> SceneKnowledge:
+    return SceneKnowledge(gripper=(1,), cup=(2,), place_marker=(3,), table=(4,), robot=(1,))
+
+
+def test_looks_aside_both_ways_then_trusts_its_placing():
+    """In "check" with the cup never seen the operator moves the gripper aside, then to
+    the other side (twice as far), `look_tries` times, then uncouples."""
+    s = dataclasses.replace(OperatorSettings(), frames=FrameSettings(enabled=False))
+    op = HumanOperator(s, Participant(0), 1, TRIAL_MASTER, _knowledge(), 0)
+    op.a = np.array([1.0, 0.0, 0.0])
+    op._enter("check", 0.0)
+    ends, t = [], 1.0
+    while op.phase == "check" and t < 60:
+        op._check(t)
+        if op.sub is not None and (not ends or op.sub is not ends[-1]):
+            ends.append(op.sub)
+        t += 0.1
+    side = [sub.end[1] - sub.start[1] for sub in ends]
+    step = s.strategy.look_aside / TRIAL_MASTER.scale
+    assert len(side) == s.strategy.look_tries and op.phase == "uncouple"
+    np.testing.assert_allclose(side, [step, -2 * step, 2 * step, -2 * step], atol=0.2 * step)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.operator.touch import TouchSettings, back_off, felt, pushed_down
+from sim.operator.touch import TouchSettings, back_off, felt, palm_contact, pushed_down
 from sim.operator.workspace import WorkspaceSettings, limit_move
 
 HALF = np.array([0.035, 0.08, 0.06])
@@ -39,3 +39,15 @@ def test_back_off_shifts_the_way_it_was_pushed():
     move = back_off(s, np.array([-2.0, -1.0, 0.0]), a)
     np.testing.assert_allclose(move, [-0.03, -0.015, 0.0])
     assert move[1] == pytest.approx(-0.5 * s.back_off)
+
+
+def test_palm_contact_is_a_push_straight_back():
+    s = TouchSettings(threshold=0.5)
+    a = np.array([0.6, 0.8, 0.0])
+    assert palm_contact(s, -2.0 * a + [0.0, 0.0, 0.5], a, 0.3)  # back, a little up
+    side = np.array([-0.8, 0.6, 0.0])
+    assert palm_contact(s, -2.0 * a + 0.5 * side, a, 0.3)  # across 0.25 of back
+    assert not palm_contact(s, -2.0 * a + 0.7 * side, a, 0.3)  # a finger: pushed aside
+    assert not palm_contact(s, -0.5 * a + [0.0, 0.0, 2.0], a, 0.3)  # mostly up: the table
+    assert not palm_contact(s, 2.0 * a, a, 0.3)  # pulled forward
+    assert not palm_contact(s, -0.3 * a, a, 0.3)  # not felt

@@ -25,7 +25,7 @@ from sim.operator.movement import MovementSettings, Submovement, submovement
 from sim.operator.participant import Participant, ParticipantSettings
 from sim.operator.perception import Perception, PerceptionSettings, SeenObject
 from sim.operator.strategy import StrategySettings
-from sim.operator.touch import TouchSettings, back_off, felt, pushed_down
+from sim.operator.touch import TouchSettings, back_off, felt, palm_contact, pushed_down
 from sim.operator.workspace import WorkspaceSettings, limit_move
 from sim.teleop import CameraFrame, Percept
 
@@ -156,6 +156,8 @@ class HumanOperator:
         self.moved = np.inf
         self.judgement = self.perception.judgement(2)
         self.approach_known = False
+        self.step_in = 0.0
+        self.at_edge = False
         self._finished = False
         self._enter("couple", 0.0)
 
@@ -261,7 +263,9 @@ class HumanOperator:
             return
         phase = self.phase
         if phase == "couple":
-            if now >= s.reaction:
+            if self.sub is None:
+                self._raise_pen(now)
+            elif now >= max(s.reaction, self.sub.t_end):
                 self.coupled = True
                 self._enter("watch", now)
         elif phase == "watch":
@@ -284,7 +288,30 @@ class HumanOperator:
         else:
             self._move(percept, now)
 
+    def _raise_pen(self, now: float) -> None:
+        """Move the pen, uncoupled, to where it maps onto the strategy's `couple_at`."""
+        s = self.settings.strategy
+        goal = (np.asarray(s.couple_at) - np.asarray(self.master.slave_origin)) / self.master.scale
+        delta, _ = limit_move(
+            self.settings.workspace,
+            np.asarray(self.master.workspace) / 2,
+            self.pen,
+            goal - self.pen,
+        )
+        self.sub = submovement(
+            self.movement,
+            now,
+            self.pen,
+            delta,
+            self.yaw,
+            0.0,
+            self.master.scale,
+            s.coarse,
+            self.rng,
+        )
+
     def _start_grasp(self, now: float) -> None:
+        self.step_in = 0.0
         if not self.approach_known:
             self.a = strat.approach_direction(self.cup, self.place)
             self.approach_known = True
@@ -297,9 +324,14 @@ class HumanOperator:
     def _check(self, now: float) -> None:
         s = self.settings.strategy
         if not self.cup_looks:
-            if now >= self.ready and self.phase_moves == 0 and now - self.phase_start >= 1.0:
-                side = np.array([-self.a[1], self.a[0], 0.0]) * s.look_aside
-                self._plan(now, side, s.coarse)  # the gripper hides the cup: move it aside
+            if now < self.ready + 1.0 or now - self.phase_start < 1.0:
+                return
+            if self.phase_moves >= s.look_tries:
+                self._enter("uncouple", now)  # never saw it again: trusts its placing
+                return
+            k = self.phase_moves  # the arm hides the cup: aside, then to the other side
+            side = np.array([-self.a[1], self.a[0], 0.0]) * s.look_aside
+            self._plan(now, side * (1 if k == 0 else 2) * (-1) ** k, s.coarse)
             return
         off = np.linalg.norm((self.cup - self.place)[:2])
         if off <= s.place_radius:
@@ -339,6 +371,9 @@ class HumanOperator:
             return
         if phase == "enclose" and not self.gripper and felt(touch, force):
             self.outcome.pushes += 1
+            if palm_contact(touch, force, self.a, s.palm_push):
+                self._advance(now)  # the cup is between the fingers, at the palm
+                return
             self._plan(now, back_off(touch, force, self.a), m.tolerance, rotate=False)
             return
         if phase in ("lift", "clear"):  # straight up by hand, not by eye
@@ -348,7 +383,8 @@ class HumanOperator:
                 rise = s.lift if phase == "lift" else 0.5 * s.clearance
                 self._plan(now, np.array([0.0, 0.0, rise]), s.coarse, rotate=False)
             return
-        goal = strat.target(s, phase, self.cup, self._place_point(), self.a)
+        cup = self.cup + self.step_in * self.a if phase in ("pre-grasp", "touch-down") else self.cup
+        goal = strat.target(s, phase, cup, self._place_point(), self.a)
         tol = m.tolerance if phase in ("enclose", "lower", "touch-down") else s.coarse
         err = goal - self.gripper_belief
         miss = float(np.linalg.norm(err))
@@ -357,7 +393,14 @@ class HumanOperator:
             along = float(err @ self.a)
             across = float(np.linalg.norm(err - along * self.a))
             miss = max(across, abs(along) / s.finger_reach)
-        if miss <= tol and abs(self.yaw_target - self.yaw) <= m.yaw_tolerance:
+        done = miss <= tol and abs(self.yaw_target - self.yaw) <= m.yaw_tolerance
+        if done or (
+            phase == "retreat" and self.phase_moves and self.at_edge
+        ):  # back as far as the pen goes
+            if phase == "touch-down":  # down as far as it meant, no table: in front of it
+                self.step_in += s.step_in
+                self._enter("pre-grasp", now)
+                return
             self._advance(now)
             return
         self._plan(now, err, tol)
@@ -374,6 +417,7 @@ class HumanOperator:
             d / self.master.scale,
         )
         self.outcome.edge_hits += int(cut)
+        self.at_edge = cut
         self.sub = submovement(
             self.movement,
             now + think,

@@ -1,14 +1,25 @@
 """Strategy: the pick-and-place as the thesis' participants were briefed to do it.
 
-Couple; approach the cup from above its pre-grasp (the table is in the way from
-below); down to the pre-grasp; on down until the table is felt, then up by
-`touch_rise` until it is no longer felt and once more (the thesis' participants
-felt the table to find the height); in at that pen height to enclose the cup;
-close the gripper; lift (by hand: the pen up); transfer low over the table; lower until the table is
-felt (aiming `touch_depth` below the place height); release; up (by hand), clear
-of the cup; retreat; if the cup is then seen outside the place circle, re-grasp
-it (up to `corrections` times); uncouple. A phase that takes longer than
-`phase_timeout` ends the trial as failed (stuck).
+Raise the pen to `couple_at` and couple (the master maps the pen absolutely: on
+coupling the gripper jumps to the pen's goal, so the operator starts it high over
+the table's near edge, above the cup, wherever the cup stands); approach the cup
+from above its pre-grasp (the table is in the way from below); down to the
+pre-grasp; on down until the table is felt (reaching the depth without feeling it,
+the gripper went down in front of the table's edge: back up to the pre-grasp,
+`step_in` further in, and down again), then up by `touch_rise` until it is no
+longer felt and once more (the thesis' participants felt the table to find the
+height); in at that pen height to enclose the cup, until it is seen between the
+fingers or the palm is felt against it (a push straight back along the approach: the
+cup is between the fingers; a push from the side is a finger on the cup, and the
+operator backs off); close the gripper; lift (by hand: the pen up); transfer low
+over the table; lower until the table is felt (aiming `touch_depth` below the place
+height); release; up (by hand), clear of the cup; retreat (or as far back as the
+pen goes: its workspace edge is felt); look for the cup (moving
+the gripper aside, one side then the other, while the arm hides it; after
+`look_tries` such moves without seeing it the operator trusts its placing); if the
+cup is then seen outside the place circle, re-grasp it (up to `corrections` times);
+uncouple. A phase that takes longer than `phase_timeout` ends the trial as failed
+(stuck).
 
 Targets are TCP positions in `base_footprint` built from what the operator
 believes (the cup, the place marker), with `a` the approach direction: level,
@@ -44,6 +55,9 @@ PHASES = (
 )
 """The phases in order (after a failed "check" the operator goes back to "above")."""
 
+TARGETED = ("above", "pre-grasp", "touch-down", "enclose", "transfer", "lower", "retreat")
+"""The phases moved by eye toward a `target`."""
+
 
 @dataclass(frozen=True)
 class StrategySettings:
@@ -52,6 +66,11 @@ class StrategySettings:
     Attributes:
         reaction: simple reaction time before coupling [s] (200–250 ms,
             OPERATOR-MODELS.md).
+        couple_at: slave position [m] in `base_footprint` the pen is raised to before
+            coupling ((0.40, 0, 0.80): over the table's near edge, 0.34 m above the
+            cup's top, near the pen's near edge (0.30 m); ours: from the TIAGo's home
+            pose the arm reaches it without sweeping the table, measured from the
+            expert's, ITCM-high's and ITCM-low's poses of the demo map).
         watch: longest wait for the gripper to come into view after coupling [s].
         clearance: height of the approach above the pre-grasp (0.12: our guess).
         pre_grasp: distance of the pre-grasp back along the approach (0.12: the
@@ -63,6 +82,9 @@ class StrategySettings:
             the table's front edge).
         touch_depth: how far below the believed cup height the operator reaches
             down looking for the table (0.08: our guess).
+        step_in: how much further in along the approach the operator tries again after
+            reaching down in front of the table (0.03: our guess, about the fingers'
+            half-opening beyond the table's front edge).
         lift: lift height after closing (0.10, as `sim.reach`'s pick check).
         transfer_height: height above the place position while transferring
             ("low over the table"; 0.06: our guess).
@@ -71,6 +93,12 @@ class StrategySettings:
             when misjudged by a few cm; inside the pen's depth: 0.36 m back hit its
             edge in 8 of 20 Expert trials).
         look_aside: sideways move [m] when the retreated gripper still hides the cup.
+        look_tries: look-aside moves (alternating sides, the later ones twice as far)
+            before the operator stops looking and trusts its placing (4: our guess).
+        palm_push: a felt push while enclosing counts as the palm against the cup when
+            its level part across the approach is below this fraction of its level
+            part along it (0.3: our figure; a finger on the cup is pushed sideways by
+            the cup's curved side).
         finger_reach: factor on the enclosing tolerance along the approach: the
             fingers, 0.08 m long, straddle the cup over a longer stretch along the
             approach than across it (2.5: our figure).
@@ -85,15 +113,19 @@ class StrategySettings:
     """
 
     reaction: float = 0.25
+    couple_at: tuple[float, float, float] = (0.40, 0.0, 0.80)
     watch: float = 2.0
     clearance: float = 0.12
     pre_grasp: float = 0.12
     touch_rise: float = 0.025
     touch_depth: float = 0.08
+    step_in: float = 0.03
     lift: float = 0.10
     transfer_height: float = 0.06
     retreat: tuple[float, float] = (0.30, 0.25)
     look_aside: float = 0.15
+    look_tries: int = 4
+    palm_push: float = 0.3
     finger_reach: float = 2.5
     coarse: float = 0.03
     place_radius: float = 0.05

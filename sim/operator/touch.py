@@ -57,3 +57,15 @@ def back_off(settings: TouchSettings, force_m: np.ndarray, a: np.ndarray) -> np.
     if n > 0.2 * float(np.linalg.norm(force_m)):
         move += 0.5 * settings.back_off * side / n
     return move
+
+
+def palm_contact(settings: TouchSettings, force_m: np.ndarray, a: np.ndarray, ratio: float) -> bool:
+    """Is a felt push `force_m` (3,) [N] the palm against the cup: mostly level (its part
+    back against the level unit approach `a` (3,) over half of it) and straight back
+    (its level part across `a` below `ratio` of the part back)?"""
+    if not felt(settings, force_m):
+        return False
+    level = np.array([force_m[0], force_m[1], 0.0])
+    back = -float(level @ a)
+    across = float(np.linalg.norm(level + back * np.asarray(a, float)))
+    return back > 0.5 * float(np.linalg.norm(force_m)) and across < ratio * back

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -76,10 +77,13 @@ class TrialSettings:
             raise InvalidSetting(f"trial times and distances must be > 0: {self}")
 
 
-TRIAL_MASTER = MasterSettings(filter=False, slave_origin=(0.75, 0.0, 0.60))
-"""The master of a trial: no recording filter, and the pen's centre 0.75 m ahead of
-the base (ours: the pen's 7-cm depth × 8 then spans 0.47–1.03 m ahead, its width
-±0.64 m, its height 0.12–1.08 m)."""
+TRIAL_MASTER = MasterSettings(filter=False, slave_origin=(0.60, 0.0, 0.60), scale=15.0)
+"""The master of a trial: no recording filter, the pen's centre 0.60 m ahead of the
+base and scale 15 (ours: the pen's 7-cm depth then spans 0.075–1.125 m ahead, 0.15–
+1.05 m inside the operator's 5-mm margin: from ITCM-low's place marker 0.20 m ahead
+and ITCM-high's pre-grasp 0.24 m ahead on the demo map to the expert's cup 0.95 m
+ahead with a few cm misjudged; the recording's 13 spans 0.91 m, too little for both;
+its width ±1.2 m, its height −0.30–1.50 m)."""
 
 
 @dataclass(frozen=True)
@@ -180,6 +184,7 @@ def run_trial(
     bag: Path | None = None,
     video: Path | None = None,
     overview: Path | None = None,
+    watchers: Sequence[Any] = (),
 ) -> dict[str, Any]:
     """Run one trial from base pose `pose` (world = task frame, with its lift).
 
@@ -188,6 +193,8 @@ def run_trial(
             with `seed`; repetition: n ≥ 1 (practice).
         bag: write the ROS 2 bag there (with the truth topics); video: the head
             camera as MP4 there; overview: a PNG of the scene at the trial's end.
+        watchers: further sinks (`sim.teleop.Sink`) that see every control period
+            (diagnosis: `loop.operator` is the `HumanOperator`).
 
     Returns:
         The trial's record (JSON-ready): success, failure, tct [s], the cup's final
@@ -217,7 +224,7 @@ def run_trial(
     cup_start = float(np.linalg.norm(physics.in_base(physics.cup_pose())[:2, 3]))
     judge = _Judge(scenario.trial, place_base, cup_start)
     metrics = MetricsSink()
-    sinks: list[Any] = [judge, metrics]
+    sinks: list[Any] = [judge, metrics, *watchers]
     if bag is not None:
         sinks.append(BagSink(bag, scenario.trial.joint_state_hz, truth=True))
     if video is not None:
