@@ -161,7 +161,7 @@ def _one(args: tuple[BasePose, int, int]) -> tuple[dict, list[str]]:
         f"seed {seed}: {'ok' if record['success'] else 'FAILED: ' + str(record['failure'])}"
         f" (sim {record['sim_seconds']:.0f} s, wall {time.perf_counter() - start:.0f} s,"
         f" edge hits {record['edge_hits']}, pushes {record['pushes_felt']},"
-        f" corrections {record['corrections']})"
+        f" corrections {record['corrections']}, missed grasps {record['missed_grasps']})"
     )
     return record, [head, *diagnose(record, w.rows)]
 

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim.operator.touch import TouchSettings, back_off, felt, palm_contact, pushed_down
+from sim.operator.touch import (
+    TouchSettings,
+    back_off,
+    felt,
+    palm_contact,
+    pressed_down,
+    pushed_down,
+)
 from sim.operator.workspace import WorkspaceSettings, limit_move
 
 HALF = np.array([0.035, 0.08, 0.06])
@@ -30,6 +37,8 @@ def test_touch_threshold_and_direction():
     assert not felt(s, np.array([0.3, 0.3, 0.0]))
     assert felt(s, np.array([0.0, 0.0, 0.6])) and pushed_down(s, np.array([0.0, 0.1, 0.6]))
     assert not pushed_down(s, np.array([-0.6, 0.0, 0.1]))
+    assert pressed_down(s, np.array([0.5, 0.0, -0.6])) and not pressed_down(s, [0.0, 0.0, 0.6])
+    assert not pressed_down(s, np.array([0.0, 0.0, -0.4]))  # not felt
 
 
 def test_back_off_shifts_the_way_it_was_pushed():

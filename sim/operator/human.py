@@ -4,8 +4,9 @@ Per update (`update_hz`, the rate at which it looks at the screen) it perceives
 the gripper, the cup and the place marker in the head-camera frame, updates what
 it believes, follows the strategy's phases and, when its last movement has ended,
 the visuomotor delay has passed and the gripper is seen at rest, plans the next
-submovement toward the phase's target through its mental rotation. It never reads
-`Percept.truth`.
+submovement toward the phase's target through its mental rotation. A gripper it
+cannot see it believes where its pen says, off by as much as it last saw it off. It
+never reads `Percept.truth`.
 
 Frames: beliefs and targets in `base_footprint`; the pen in the master frame,
 whose axes are those of `base_footprint` (the static mapping of `sim.master`).
@@ -25,7 +26,14 @@ from sim.operator.movement import MovementSettings, Submovement, submovement
 from sim.operator.participant import Participant, ParticipantSettings
 from sim.operator.perception import Perception, PerceptionSettings, SeenObject
 from sim.operator.strategy import StrategySettings
-from sim.operator.touch import TouchSettings, back_off, felt, palm_contact, pushed_down
+from sim.operator.touch import (
+    TouchSettings,
+    back_off,
+    felt,
+    palm_contact,
+    pressed_down,
+    pushed_down,
+)
 from sim.operator.workspace import WorkspaceSettings, limit_move
 from sim.teleop import CameraFrame, Percept
 
@@ -82,8 +90,10 @@ class Outcome:
             of a phase repeated by corrections).
         events: (time [s], phase) in order, every entry.
         gave_up: the reason when the operator stopped before finishing, else None.
-        corrections: re-grasps done; pushes: pushes felt on the cup; edge_hits:
-            planned pen moves cut at the workspace edge; submovements: count.
+        corrections: re-grasps done after a check; missed: grasps the cup did not
+            come up with (seen on the table after the lift: grasped again); pushes:
+            pushes felt on the cup; edge_hits: planned pen moves cut at the workspace
+            edge; submovements: count.
         thinking: total mental-rotation time [s].
     """
 
@@ -91,6 +101,7 @@ class Outcome:
     events: list[tuple[float, str]] = field(default_factory=list)
     gave_up: str | None = None
     corrections: int = 0
+    missed: int = 0
     pushes: int = 0
     edge_hits: int = 0
     submovements: int = 0
@@ -143,6 +154,8 @@ class HumanOperator:
         self.sub: Submovement | None = None
         self.ready = 0.0
         self.gripper_belief: np.ndarray | None = None
+        self.seen_off = np.zeros(3)
+        self.left_behind: np.ndarray | None = None
         self.gripper_seen = False
         self.cup: np.ndarray | None = None
         self.place_samples: list[np.ndarray] = []
@@ -155,6 +168,7 @@ class HumanOperator:
         self.psi = 0.0
         self.moved = np.inf
         self.judgement = self.perception.judgement(2)
+        self.judged_at: np.ndarray | None = None
         self.approach_known = False
         self.step_in = 0.0
         self.at_edge = False
@@ -214,16 +228,26 @@ class HumanOperator:
         )
         previous = self.gripper_belief
         self.gripper_seen = g is not None
-        if g is None:
-            self.gripper_belief = self.expected_gripper() if self.coupled else None
+        if g is None:  # hidden: where the pen says, off by as much as it was last seen
+            self.gripper_belief = self.expected_gripper() + self.seen_off if self.coupled else None
         else:
             self.gripper_belief = g.position + ahead
+            self.seen_off = self.gripper_belief - self.expected_gripper()
         self.moved = (
             np.inf
             if previous is None or self.gripper_belief is None
             else float(np.linalg.norm(self.gripper_belief - previous))
         )
         if self.gripper and self.phase in ("lift", "transfer", "lower"):
+            if self.phase == "lift":  # does the cup come up with the gripper?
+                c = self.perception.estimate(frame, "cup", z=self.judgement[1])
+                self.left_behind = (
+                    None if c is None else c.position - [0, 0, CUP_GRASP_BELOW_CENTRE]
+                )
+                if self.left_behind is not None and self.gripper_belief is not None:
+                    below = self.gripper_belief[2] - self.left_behind[2]
+                    if below < 0.5 * self.settings.strategy.lift:
+                        self.left_behind = None  # seen at the gripper: held
             if self.gripper_belief is not None:
                 self.cup = self.gripper_belief.copy()
             return
@@ -357,6 +381,11 @@ class HumanOperator:
         if phase == "lower" and pushed_down(touch, force):
             self._advance(now)
             return
+        if phase in ("pre-grasp", "touch-down", "touch-up") and pressed_down(touch, force):
+            self.step_in = 0.0  # caught under the table's edge: back out, in from above
+            self._enter("above", now)
+            self._plan(now, -2 * touch.back_off * self.a, m.tolerance, rotate=False)
+            return
         if phase == "touch-down" and felt(touch, force):  # the table's top or its edge
             self._plan(now, np.array([0.0, 0.0, s.touch_rise]), m.tolerance, rotate=False)
             self._advance(now)
@@ -377,7 +406,12 @@ class HumanOperator:
             self._plan(now, back_off(touch, force, self.a), m.tolerance, rotate=False)
             return
         if phase in ("lift", "clear"):  # straight up by hand, not by eye
-            if self.phase_moves:
+            if self.phase_moves and phase == "lift" and self.left_behind is not None:
+                self.outcome.missed += 1  # the cup stayed on the table: open, grasp again
+                self.gripper = False
+                self.cup, self.cup_looks = self.left_behind, [self.left_behind]
+                self._start_grasp(now)
+            elif self.phase_moves:
                 self._advance(now)
             else:
                 rise = s.lift if phase == "lift" else 0.5 * s.clearance
@@ -399,7 +433,8 @@ class HumanOperator:
         ):  # back as far as the pen goes
             if phase == "touch-down":  # down as far as it meant, no table: in front of it
                 self.step_in += s.step_in
-                self._enter("pre-grasp", now)
+                self._enter("pre-grasp", now)  # straight up first, clear of the edge
+                self._plan(now, np.array([0.0, 0.0, s.clearance]), s.coarse, rotate=False)
                 return
             self._advance(now)
             return
@@ -432,7 +467,11 @@ class HumanOperator:
         self.outcome.submovements += 1
         self.phase_moves += 1
         self.ready = self.sub.t_end + self.movement.delay
-        self.judgement = self.perception.judgement(2)
+        there = np.asarray(self.master.slave_origin) + self.master.scale * self.sub.end
+        rejudge = self.settings.perception.rejudge
+        if self.judged_at is None or np.linalg.norm(there - self.judged_at) > rejudge:
+            self.judgement = self.perception.judgement(2)
+            self.judged_at = there
 
     def _advance(self, now: float) -> None:
         nxt = {

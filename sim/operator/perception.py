@@ -47,6 +47,12 @@ class PerceptionSettings:
             judged better relative to each other than absolutely).
         shadow_gain: factor on `along_sd` when the gripper's shadow is seen (0.5: our
             guess; the thesis' operators judged depth from the shadow).
+        rejudge: the operator keeps one look's misjudgement while its gripper stays
+            within this distance [m] of where it was judged, and judges afresh beyond
+            (0.05: our guess, about the cup's size; a misjudged depth is a bias of the
+            view of a place, not a fresh error at every glance; drawn afresh at every
+            correction the gripper's belief jumped by the along-ray spread, ~4 cm, at
+            each fine move and enclosing the cup stalled in 4 of 20 Expert trials).
         min_pixels: fewer visible pixels than this and an object counts as unseen.
         shadow_window: half-width [px] of the patch looked at for the shadow.
     """
@@ -55,6 +61,7 @@ class PerceptionSettings:
     along_sd: float = 0.04
     shared_depth: float = 0.8
     shadow_gain: float = 0.5
+    rejudge: float = 0.05
     min_pixels: int = 12
     shadow_window: int = 2
 

@@ -5,13 +5,15 @@ coupling the gripper jumps to the pen's goal, so the operator starts it high ove
 the table's near edge, above the cup, wherever the cup stands); approach the cup
 from above its pre-grasp (the table is in the way from below); down to the
 pre-grasp; on down until the table is felt (reaching the depth without feeling it,
-the gripper went down in front of the table's edge: back up to the pre-grasp,
-`step_in` further in, and down again), then up by `touch_rise` until it is no
+the gripper went down in front of the table's edge: straight up by `clearance`,
+to the pre-grasp `step_in` further in, and down again; felt pressed down, it is
+caught under the edge: back out and in again from above), then up by `touch_rise` until it is no
 longer felt and once more (the thesis' participants felt the table to find the
 height); in at that pen height to enclose the cup, until it is seen between the
 fingers or the palm is felt against it (a push straight back along the approach: the
 cup is between the fingers; a push from the side is a finger on the cup, and the
-operator backs off); close the gripper; lift (by hand: the pen up); transfer low
+operator backs off); close the gripper; lift (by hand: the pen up; the cup seen
+still on the table below the gripper: open and grasp it again); transfer low
 over the table; lower until the table is felt (aiming `touch_depth` below the place
 height); release; up (by hand), clear of the cup; retreat (or as far back as the
 pen goes: its workspace edge is felt); look for the cup (moving

@@ -46,6 +46,11 @@ def pushed_down(settings: TouchSettings, force_m: np.ndarray) -> bool:
     return felt(settings, force_m) and float(force_m[2]) > 0.7 * float(np.linalg.norm(force_m))
 
 
+def pressed_down(settings: TouchSettings, force_m: np.ndarray) -> bool:
+    """Is the felt force mostly downward (the gripper caught under the table's edge)?"""
+    return felt(settings, force_m) and float(-force_m[2]) > 0.5 * float(np.linalg.norm(force_m))
+
+
 def back_off(settings: TouchSettings, force_m: np.ndarray, a: np.ndarray) -> np.ndarray:
     """The slave move (3,) [m] after a felt push `force_m` (3,) while approaching along
     the level unit direction `a` (3,): back by `back_off`, and sideways by half of it

@@ -270,6 +270,7 @@ def run_trial(
         "phase_times_s": out.phase_times,
         "events": [[t, p] for t, p in out.events],
         "corrections": out.corrections,
+        "missed_grasps": out.missed,
         "pushes_felt": out.pushes,
         "edge_hits": out.edge_hits,
         "submovements": out.submovements,
