@@ -26,7 +26,7 @@ from sim.operator.trial import (
 from sim.physics import Physics
 from sim.scene import SceneSettings, base_pose_from_task
 from sim.slave import Slave
-from sim.teleop import LoopSettings, Percept, Truth
+from sim.teleop import LoopSettings, MasterState, Percept, Truth
 
 EXPERT = BasePose(*base_pose_from_task(SceneSettings().expert_task), 0.03, 0.0)
 
@@ -149,3 +149,33 @@ def test_looks_aside_both_ways_then_trusts_its_placing():
     step = s.strategy.look_aside / TRIAL_MASTER.scale
     assert len(side) == s.strategy.look_tries and op.phase == "uncouple"
     np.testing.assert_allclose(side, [step, -2 * step, 2 * step, -2 * step], atol=0.2 * step)
+
+
+def _percept(t: float, force: np.ndarray) -> Percept:
+    nan = Truth(np.full((4, 4), np.nan), None, np.full(17, np.nan))
+    return Percept(t, MasterState(np.eye(4), True, False, np.asarray(force, float)), None, nan)
+
+
+def test_reaching_down_in_front_of_the_table_steps_in():
+    """At the touch-down depth with nothing felt the operator goes straight up by
+    `clearance` and aims its pre-grasp `step_in` nearer the cup; pressed down (caught
+    under the edge) it backs out along the approach and comes in again from above."""
+    s = dataclasses.replace(OperatorSettings(), frames=FrameSettings(enabled=False))
+    st = s.strategy
+    op = HumanOperator(s, Participant(0), 1, TRIAL_MASTER, _knowledge(), 0)
+    op.a, op.cup, op.place = np.array([1.0, 0.0, 0.0]), np.array([0.9, 0.2, 0.41]), np.zeros(3)
+    op.gripper_belief = op.cup - st.pre_grasp * op.a - st.touch_depth * np.array([0, 0, 1.0])
+    op._enter("touch-down", 0.0)
+    op._move(_percept(1.0, np.zeros(3)), 1.0)
+    assert op.phase == "pre-grasp" and op.step_in == pytest.approx(st.step_in)
+    np.testing.assert_allclose(
+        (op.sub.end - op.sub.start) * TRIAL_MASTER.scale, [0, 0, st.clearance], atol=0.02
+    )
+    op.gripper_belief = op.cup - (st.pre_grasp - st.step_in) * op.a
+    op.ready, op.moved = 0.0, 0.0
+    op._move(_percept(9.0, [0.0, 0.0, 0.0]), 9.0)
+    assert op.phase == "touch-down"  # the nearer pre-grasp reached
+    op._move(_percept(9.5, [0.3, 0.0, -2.0]), 9.5)  # pressed down from above
+    assert op.phase == "above" and op.step_in == 0.0
+    back = (op.sub.end - op.sub.start) * TRIAL_MASTER.scale
+    np.testing.assert_allclose(back, [-2 * s.touch.back_off, 0, 0], atol=0.01)

@@ -4,9 +4,8 @@ Per update (`update_hz`, the rate at which it looks at the screen) it perceives
 the gripper, the cup and the place marker in the head-camera frame, updates what
 it believes, follows the strategy's phases and, when its last movement has ended,
 the visuomotor delay has passed and the gripper is seen at rest, plans the next
-submovement toward the phase's target through its mental rotation. A gripper it
-cannot see it believes where its pen says, off by as much as it last saw it off. It
-never reads `Percept.truth`.
+submovement toward the phase's target through its mental rotation. It never reads
+`Percept.truth`.
 
 Frames: beliefs and targets in `base_footprint`; the pen in the master frame,
 whose axes are those of `base_footprint` (the static mapping of `sim.master`).
@@ -154,7 +153,6 @@ class HumanOperator:
         self.sub: Submovement | None = None
         self.ready = 0.0
         self.gripper_belief: np.ndarray | None = None
-        self.seen_off = np.zeros(3)
         self.left_behind: np.ndarray | None = None
         self.gripper_seen = False
         self.cup: np.ndarray | None = None
@@ -228,11 +226,10 @@ class HumanOperator:
         )
         previous = self.gripper_belief
         self.gripper_seen = g is not None
-        if g is None:  # hidden: where the pen says, off by as much as it was last seen
-            self.gripper_belief = self.expected_gripper() + self.seen_off if self.coupled else None
+        if g is None:
+            self.gripper_belief = self.expected_gripper() if self.coupled else None
         else:
             self.gripper_belief = g.position + ahead
-            self.seen_off = self.gripper_belief - self.expected_gripper()
         self.moved = (
             np.inf
             if previous is None or self.gripper_belief is None
@@ -417,7 +414,12 @@ class HumanOperator:
                 rise = s.lift if phase == "lift" else 0.5 * s.clearance
                 self._plan(now, np.array([0.0, 0.0, rise]), s.coarse, rotate=False)
             return
-        cup = self.cup + self.step_in * self.a if phase in ("pre-grasp", "touch-down") else self.cup
+        if phase in ("above", "pre-grasp") and self.phase_moves and self.at_edge:
+            self.at_edge = False  # the pen at its edge, the gripper short: come in nearer
+            self.step_in = min(self.step_in + s.step_in, s.pre_grasp - s.fingers_clear)
+            self.judged_at = None  # and look again
+        near = ("above", "pre-grasp", "touch-down")
+        cup = self.cup + self.step_in * self.a if phase in near else self.cup
         goal = strat.target(s, phase, cup, self._place_point(), self.a)
         tol = m.tolerance if phase in ("enclose", "lower", "touch-down") else s.coarse
         err = goal - self.gripper_belief

@@ -3,7 +3,8 @@
 Raise the pen to `couple_at` and couple (the master maps the pen absolutely: on
 coupling the gripper jumps to the pen's goal, so the operator starts it high over
 the table's near edge, above the cup, wherever the cup stands); approach the cup
-from above its pre-grasp (the table is in the way from below); down to the
+from above its pre-grasp (the table is in the way from below; when the pen stops at
+its workspace edge short of it, from `step_in` nearer, looking again); down to the
 pre-grasp; on down until the table is felt (reaching the depth without feeling it,
 the gripper went down in front of the table's edge: straight up by `clearance`,
 to the pre-grasp `step_in` further in, and down again; felt pressed down, it is
@@ -85,8 +86,11 @@ class StrategySettings:
         touch_depth: how far below the believed cup height the operator reaches
             down looking for the table (0.08: our guess).
         step_in: how much further in along the approach the operator tries again after
-            reaching down in front of the table (0.03: our guess, about the fingers'
+            reaching down in front of the table, or when the pen stops at its
+            workspace edge short of the approach (0.03: our guess, about the fingers'
             half-opening beyond the table's front edge).
+        fingers_clear: the approach comes no nearer the cup than this [m] (0.06: the
+            cup's 0.04-m radius and 0.02 m for the fingertips to pass it).
         lift: lift height after closing (0.10, as `sim.reach`'s pick check).
         transfer_height: height above the place position while transferring
             ("low over the table"; 0.06: our guess).
@@ -122,6 +126,7 @@ class StrategySettings:
     touch_rise: float = 0.025
     touch_depth: float = 0.08
     step_in: float = 0.03
+    fingers_clear: float = 0.06
     lift: float = 0.10
     transfer_height: float = 0.06
     retreat: tuple[float, float] = (0.30, 0.25)
