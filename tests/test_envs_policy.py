@@ -16,7 +16,7 @@ from sim.physics import Physics
 from sim.slave import Slave
 from sim.teleop import LoopSettings
 
-SECONDS = 1.2  # couples at 0.3 s and starts its first move at ~0.5 s
+SECONDS = 2.5  # raises the pen, couples at ~1.6 s and starts its first move after
 
 
 def test_policy_reproduces_the_trial_loop_of_the_same_participant():
