@@ -25,7 +25,14 @@ from sim.operator.movement import MovementSettings, Submovement, submovement
 from sim.operator.participant import Participant, ParticipantSettings
 from sim.operator.perception import Perception, PerceptionSettings, SeenObject
 from sim.operator.strategy import StrategySettings
-from sim.operator.touch import TouchSettings, back_off, felt, pushed_down
+from sim.operator.touch import (
+    TouchSettings,
+    back_off,
+    felt,
+    palm_contact,
+    pressed_down,
+    pushed_down,
+)
 from sim.operator.workspace import WorkspaceSettings, limit_move
 from sim.teleop import CameraFrame, Percept
 
@@ -82,8 +89,10 @@ class Outcome:
             of a phase repeated by corrections).
         events: (time [s], phase) in order, every entry.
         gave_up: the reason when the operator stopped before finishing, else None.
-        corrections: re-grasps done; pushes: pushes felt on the cup; edge_hits:
-            planned pen moves cut at the workspace edge; submovements: count.
+        corrections: re-grasps done after a check; missed: grasps the cup did not
+            come up with (seen on the table after the lift: grasped again); pushes:
+            pushes felt on the cup; edge_hits: planned pen moves cut at the workspace
+            edge; submovements: count.
         thinking: total mental-rotation time [s].
     """
 
@@ -91,6 +100,7 @@ class Outcome:
     events: list[tuple[float, str]] = field(default_factory=list)
     gave_up: str | None = None
     corrections: int = 0
+    missed: int = 0
     pushes: int = 0
     edge_hits: int = 0
     submovements: int = 0
@@ -143,6 +153,7 @@ class HumanOperator:
         self.sub: Submovement | None = None
         self.ready = 0.0
         self.gripper_belief: np.ndarray | None = None
+        self.left_behind: np.ndarray | None = None
         self.gripper_seen = False
         self.cup: np.ndarray | None = None
         self.place_samples: list[np.ndarray] = []
@@ -155,7 +166,10 @@ class HumanOperator:
         self.psi = 0.0
         self.moved = np.inf
         self.judgement = self.perception.judgement(2)
+        self.judged_at: np.ndarray | None = None
         self.approach_known = False
+        self.step_in = 0.0
+        self.at_edge = False
         self._finished = False
         self._enter("couple", 0.0)
 
@@ -222,6 +236,15 @@ class HumanOperator:
             else float(np.linalg.norm(self.gripper_belief - previous))
         )
         if self.gripper and self.phase in ("lift", "transfer", "lower"):
+            if self.phase == "lift":  # does the cup come up with the gripper?
+                c = self.perception.estimate(frame, "cup", z=self.judgement[1])
+                self.left_behind = (
+                    None if c is None else c.position - [0, 0, CUP_GRASP_BELOW_CENTRE]
+                )
+                if self.left_behind is not None and self.gripper_belief is not None:
+                    below = self.gripper_belief[2] - self.left_behind[2]
+                    if below < 0.5 * self.settings.strategy.lift:
+                        self.left_behind = None  # seen at the gripper: held
             if self.gripper_belief is not None:
                 self.cup = self.gripper_belief.copy()
             return
@@ -261,7 +284,9 @@ class HumanOperator:
             return
         phase = self.phase
         if phase == "couple":
-            if now >= s.reaction:
+            if self.sub is None:
+                self._raise_pen(now)
+            elif now >= max(s.reaction, self.sub.t_end):
                 self.coupled = True
                 self._enter("watch", now)
         elif phase == "watch":
@@ -284,7 +309,30 @@ class HumanOperator:
         else:
             self._move(percept, now)
 
+    def _raise_pen(self, now: float) -> None:
+        """Move the pen, uncoupled, to where it maps onto the strategy's `couple_at`."""
+        s = self.settings.strategy
+        goal = (np.asarray(s.couple_at) - np.asarray(self.master.slave_origin)) / self.master.scale
+        delta, _ = limit_move(
+            self.settings.workspace,
+            np.asarray(self.master.workspace) / 2,
+            self.pen,
+            goal - self.pen,
+        )
+        self.sub = submovement(
+            self.movement,
+            now,
+            self.pen,
+            delta,
+            self.yaw,
+            0.0,
+            self.master.scale,
+            s.coarse,
+            self.rng,
+        )
+
     def _start_grasp(self, now: float) -> None:
+        self.step_in = 0.0
         if not self.approach_known:
             self.a = strat.approach_direction(self.cup, self.place)
             self.approach_known = True
@@ -297,9 +345,14 @@ class HumanOperator:
     def _check(self, now: float) -> None:
         s = self.settings.strategy
         if not self.cup_looks:
-            if now >= self.ready and self.phase_moves == 0 and now - self.phase_start >= 1.0:
-                side = np.array([-self.a[1], self.a[0], 0.0]) * s.look_aside
-                self._plan(now, side, s.coarse)  # the gripper hides the cup: move it aside
+            if now < self.ready + 1.0 or now - self.phase_start < 1.0:
+                return
+            if self.phase_moves >= s.look_tries:
+                self._enter("uncouple", now)  # never saw it again: trusts its placing
+                return
+            k = self.phase_moves  # the arm hides the cup: aside, then to the other side
+            side = np.array([-self.a[1], self.a[0], 0.0]) * s.look_aside
+            self._plan(now, side * (1 if k == 0 else 2) * (-1) ** k, s.coarse)
             return
         off = np.linalg.norm((self.cup - self.place)[:2])
         if off <= s.place_radius:
@@ -325,6 +378,11 @@ class HumanOperator:
         if phase == "lower" and pushed_down(touch, force):
             self._advance(now)
             return
+        if phase in ("pre-grasp", "touch-down", "touch-up") and pressed_down(touch, force):
+            self.step_in = 0.0  # caught under the table's edge: back out, in from above
+            self._enter("above", now)
+            self._plan(now, -2 * touch.back_off * self.a, m.tolerance, rotate=False)
+            return
         if phase == "touch-down" and felt(touch, force):  # the table's top or its edge
             self._plan(now, np.array([0.0, 0.0, s.touch_rise]), m.tolerance, rotate=False)
             self._advance(now)
@@ -339,16 +397,30 @@ class HumanOperator:
             return
         if phase == "enclose" and not self.gripper and felt(touch, force):
             self.outcome.pushes += 1
+            if palm_contact(touch, force, self.a, s.palm_push):
+                self._advance(now)  # the cup is between the fingers, at the palm
+                return
             self._plan(now, back_off(touch, force, self.a), m.tolerance, rotate=False)
             return
         if phase in ("lift", "clear"):  # straight up by hand, not by eye
-            if self.phase_moves:
+            if self.phase_moves and phase == "lift" and self.left_behind is not None:
+                self.outcome.missed += 1  # the cup stayed on the table: open, grasp again
+                self.gripper = False
+                self.cup, self.cup_looks = self.left_behind, [self.left_behind]
+                self._start_grasp(now)
+            elif self.phase_moves:
                 self._advance(now)
             else:
                 rise = s.lift if phase == "lift" else 0.5 * s.clearance
                 self._plan(now, np.array([0.0, 0.0, rise]), s.coarse, rotate=False)
             return
-        goal = strat.target(s, phase, self.cup, self._place_point(), self.a)
+        if phase in ("above", "pre-grasp") and self.phase_moves and self.at_edge:
+            self.at_edge = False  # the pen at its edge, the gripper short: come in nearer
+            self.step_in = min(self.step_in + s.step_in, s.pre_grasp - s.fingers_clear)
+            self.judged_at = None  # and look again
+        near = ("above", "pre-grasp", "touch-down")
+        cup = self.cup + self.step_in * self.a if phase in near else self.cup
+        goal = strat.target(s, phase, cup, self._place_point(), self.a)
         tol = m.tolerance if phase in ("enclose", "lower", "touch-down") else s.coarse
         err = goal - self.gripper_belief
         miss = float(np.linalg.norm(err))
@@ -357,7 +429,15 @@ class HumanOperator:
             along = float(err @ self.a)
             across = float(np.linalg.norm(err - along * self.a))
             miss = max(across, abs(along) / s.finger_reach)
-        if miss <= tol and abs(self.yaw_target - self.yaw) <= m.yaw_tolerance:
+        done = miss <= tol and abs(self.yaw_target - self.yaw) <= m.yaw_tolerance
+        if done or (
+            phase == "retreat" and self.phase_moves and self.at_edge
+        ):  # back as far as the pen goes
+            if phase == "touch-down":  # down as far as it meant, no table: in front of it
+                self.step_in += s.step_in
+                self._enter("pre-grasp", now)  # straight up first, clear of the edge
+                self._plan(now, np.array([0.0, 0.0, s.clearance]), s.coarse, rotate=False)
+                return
             self._advance(now)
             return
         self._plan(now, err, tol)
@@ -374,6 +454,7 @@ class HumanOperator:
             d / self.master.scale,
         )
         self.outcome.edge_hits += int(cut)
+        self.at_edge = cut
         self.sub = submovement(
             self.movement,
             now + think,
@@ -388,7 +469,11 @@ class HumanOperator:
         self.outcome.submovements += 1
         self.phase_moves += 1
         self.ready = self.sub.t_end + self.movement.delay
-        self.judgement = self.perception.judgement(2)
+        there = np.asarray(self.master.slave_origin) + self.master.scale * self.sub.end
+        rejudge = self.settings.perception.rejudge
+        if self.judged_at is None or np.linalg.norm(there - self.judged_at) > rejudge:
+            self.judgement = self.perception.judgement(2)
+            self.judged_at = there
 
     def _advance(self, now: float) -> None:
         nxt = {
