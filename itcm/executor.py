@@ -18,7 +18,9 @@ before its first job (on Ray: once per worker process and call), as
 `concurrent.futures.ProcessPoolExecutor`'s does. An exception raised by a job is
 raised here (on Ray: the job's own exception, not Ray's wrapper) and the jobs not
 yet started are cancelled (on Ray the running ones too: Ray raises KeyboardInterrupt
-in them). The same holds when the caller stops reading or is interrupted.
+in them; locally the pool's processes are terminated). The same holds when the
+caller stops reading or is interrupted. Local worker processes die with this one
+(`die_with_parent`), also when it is killed outright.
 
 Ray is an optional dependency (the `[cluster]` extra); this module imports it only
 when a cluster is asked for.
@@ -26,10 +28,12 @@ when a cluster is asked for.
 
 from __future__ import annotations
 
+import ctypes
 import functools
 import multiprocessing
 import os
 import signal
+import sys
 import threading
 import time
 import uuid
@@ -48,6 +52,24 @@ RAY_CLIENT_PREFIX = "ray://"
 # Ray's own default for tasks (ray.remote max_retries); a lost worker costs one retry.
 MAX_RETRIES = 3
 POLL_S = 0.2  # [s] between checks for a finished task (and for Ctrl-C)
+
+
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def die_with_parent(parent: int) -> None:
+    """In a worker process: be sent SIGTERM when the process `parent` dies (Linux;
+    elsewhere nothing), and exit now if it has died already."""
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
+
+
+def _pool_worker(parent: int, initializer: Callable[..., Any] | None, initargs: tuple) -> None:
+    die_with_parent(parent)
+    if initializer is not None:
+        initializer(*initargs)
 
 
 def parse_cluster(text: str) -> str:
@@ -95,8 +117,12 @@ def execute(
             yield job, fn(job)
         return
     context = multiprocessing.get_context("spawn")
+    others = set(multiprocessing.active_children())
     with ProcessPoolExecutor(
-        min(workers, len(jobs)), context, initializer=initializer, initargs=initargs
+        min(workers, len(jobs)),
+        context,
+        initializer=_pool_worker,
+        initargs=(os.getpid(), initializer, initargs),
     ) as pool:
         pending = {pool.submit(fn, job): job for job in jobs}
         try:
@@ -107,6 +133,9 @@ def execute(
         finally:
             for future in pending:
                 future.cancel()
+            if pending:  # stopped early: the running jobs end now, not when they are done
+                for process in set(multiprocessing.active_children()) - others:
+                    process.terminate()
 
 
 def map_tasks(

@@ -22,14 +22,12 @@ within a simulated second when the parent is interrupted.
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import dataclasses
 import multiprocessing as mp
 import os
 import queue
 import shutil
 import signal
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -43,7 +41,7 @@ from tqdm import tqdm
 from itcm.atomic import replace_path
 from itcm.bags import JOINT_STATES_TOPIC, MASTER_POSE_TOPIC
 from itcm.errors import InvalidSetting, ItcmError
-from itcm.executor import map_tasks, resolve_cluster
+from itcm.executor import die_with_parent, map_tasks, resolve_cluster
 from itcm.interrupts import Terminated, raise_signal, signals_raise, uninterrupted
 from itcm.outputs import RECORDING, claimed, create_partial, partial_path, write_manifest
 from itcm.robot import TiagoKinematics
@@ -368,7 +366,6 @@ def retried_shard(
 
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-_PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
 class _WorkerProgress:
@@ -396,10 +393,7 @@ def _on_sigterm(signum: int, frame: Any) -> None:
 
 def _init_worker(progress: Any, stop: Any, parent: int) -> None:
     """Set up a shard worker: dies with its parent, SIGTERM closes the bag, Ctrl-C to the parent."""
-    if sys.platform.startswith("linux"):  # the parent's death sends this process SIGTERM
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
-    if os.getppid() != parent:  # the parent died before the line above
-        os._exit(1)
+    die_with_parent(parent)  # the parent's death sends this process SIGTERM
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the workers (`stop`)
     signal.signal(signal.SIGTERM, _on_sigterm)
     progress.cancel_join_thread()  # never block at exit on progress nobody reads

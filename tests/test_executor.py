@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -80,3 +81,68 @@ def test_ray_missing_is_a_sentence(monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
     with pytest.raises(InvalidSetting, match=r"pip install 'itcm-testbed\[cluster\]'"):
         list(map_tasks(abs, [-1], workers=1, cluster="ray"))
+
+
+def _sleeps(job: tuple[str, int]) -> int:
+    """Marks its start with a file named by this process's pid, then sleeps 60 s
+    (job 0 returns at once)."""
+    folder, x = Path(job[0]), job[1]
+    if x:
+        (folder / f"{os.getpid()}.pid").touch()
+        time.sleep(60.0)
+    return x
+
+
+def _workers_started(folder: Path, n: int) -> list[int]:
+    end = time.monotonic() + 60.0
+    while len(pids := sorted(int(p.stem) for p in folder.glob("*.pid"))) < n:
+        assert time.monotonic() < end, "the workers did not start their jobs"
+        time.sleep(0.05)
+    return pids
+
+
+def _gone(pids: list[int], within: float) -> bool:
+    end = time.monotonic() + within
+    while any(Path(f"/proc/{p}").exists() and _running(p) for p in pids):
+        if time.monotonic() > end:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+def _running(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] not in "ZX"
+    except FileNotFoundError:
+        return False
+
+
+def test_stopping_early_ends_the_running_jobs(tmp_path):
+    """The caller stops reading after the first result: the two 60-s jobs end at once."""
+    jobs = [(str(tmp_path), 0), (str(tmp_path), 1), (str(tmp_path), 2)]
+    start = time.monotonic()
+    results = execute(_sleeps, jobs, 3)
+    assert next(results)[1] == 0
+    pids = _workers_started(tmp_path, 2)
+    results.close()
+    assert _gone(pids, 5.0) and time.monotonic() - start < 40.0
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG")
+def test_workers_die_with_a_parent_killed_outright(tmp_path):
+    """SIGKILL to the process that runs the pool (an experiment killed by the OOM killer
+    or `kill -9`): its workers do not go on with their jobs."""
+    script = (
+        "import sys; from itcm.executor import execute; from tests.test_executor import _sleeps;"
+        f"list(execute(_sleeps, [({str(tmp_path)!r}, 1), ({str(tmp_path)!r}, 2)], 2))"
+    )
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": f"{root}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    parent = subprocess.Popen([sys.executable, "-c", script], env=env, cwd=root)
+    try:
+        pids = _workers_started(tmp_path, 2)
+        parent.kill()
+        parent.wait(10)
+        assert _gone(pids, 3.0)
+    finally:
+        parent.kill()
