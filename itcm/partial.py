@@ -92,7 +92,8 @@ def _metadata(db: Path) -> dict:
     }
 
 
-_SNAPSHOT_TRIES = 20  # copies of a bag being written before giving up (0.05 s apart)
+_SNAPSHOT_TRIES = 5  # file copies of a bag that changes meanwhile (0.05 s apart)
+_BUSY_S = 30.0  # [s] SQLite waits this long for a writer's commit to end
 
 
 def _state(db: Path) -> tuple:
@@ -111,12 +112,15 @@ def _state(db: Path) -> tuple:
 def _snapshot(db: Path, copy: Path) -> None:
     """Copy the database `db` and its rollback journal (if any) into the folder `copy`.
 
-    A killed recording's files stand still. A recording still being written may
-    commit while they are copied (the journal appears and vanishes), so the copy is
-    kept only if neither file changed while it was made, else made again.
+    A killed recording's files stand still: they are copied as they are (the copy's
+    hot journal is rolled back when it is opened; the original is never written). A
+    recording still being written may commit while they are copied (the journal
+    appears and vanishes), so a file copy is kept only if neither file changed
+    while it was made; one that keeps changing is copied by SQLite's online backup
+    instead, a read-only reader that sees only committed transactions.
 
     Raises:
-        InvalidRecording: the bag kept changing over every try.
+        InvalidRecording: the database cannot be read.
     """
     journal = db.with_name(db.name + "-journal")
     for _ in range(_SNAPSHOT_TRIES):
@@ -134,7 +138,18 @@ def _snapshot(db: Path, copy: Path) -> None:
         if unchanged:
             return
         time.sleep(0.05)
-    raise InvalidRecording(f"{db}: the bag changed while it was copied {_SNAPSHOT_TRIES} times")
+    shutil.rmtree(copy, ignore_errors=True)
+    copy.mkdir(parents=True)
+    try:
+        source = sqlite3.connect(f"{db.resolve().as_uri()}?mode=ro", uri=True, timeout=_BUSY_S)
+        target = sqlite3.connect(copy / db.name)
+        try:
+            source.backup(target)
+        finally:
+            source.close()
+            target.close()
+    except sqlite3.Error as err:
+        raise InvalidRecording(f"{db}: the bag being written cannot be copied: {err}") from err
 
 
 def readable_bags(partial: str | Path, scratch: str | Path) -> list[tuple[Path, Path]]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import itcm.partial as partial_module
 from itcm.bags import BagWriter
 from itcm.errors import InvalidRecording
 from itcm.partial import is_partial, readable_bags
@@ -50,10 +51,16 @@ def test_a_partial_without_bags_is_an_error(tmp_path):
         readable_bags(tmp_path / "x.partial", tmp_path / "scratch")
 
 
-def test_a_bag_still_being_written_is_read_as_far_as_it_was_committed(tmp_path):
+@pytest.mark.parametrize("file_copies", [5, 0])
+def test_a_bag_still_being_written_is_read_as_far_as_it_was_committed(
+    tmp_path, monkeypatch, file_copies
+):
     """A recording that commits every 0.04 s of samples while the partial is read (the
-    journal appears and vanishes mid-copy): every read succeeds, with whole chunks."""
+    journal appears and vanishes mid-copy): every read succeeds, with whole chunks, by
+    file copies or (none allowed) by SQLite's online backup."""
     import threading
+
+    monkeypatch.setattr(partial_module, "_SNAPSHOT_TRIES", file_copies)
 
     partial = tmp_path / "rec.partial"
     partial.mkdir()
