@@ -52,7 +52,8 @@ class Recording:
 
     @property
     def seconds(self) -> int:
-        """The last simulated second reported (its samples are written)."""
+        """The last simulated second reported, rounded to the nearest (the bar prints
+        `{n:.0f}`): the samples up to 0.5 s before it are written."""
         with self._lock:
             found = _PROGRESS.findall(self.stderr.decode(errors="replace"))
         return int(found[-1]) if found else 0
@@ -123,7 +124,7 @@ def test_sigterm_closes_the_bag_complete_up_to_the_signal(tmp_path, capsys):
     kept = int(re.search(r"keeps (\d+) joint states", rec.text).group(1))
     assert "SIGTERM" in rec.text and f"recording at {out} is closed" in rec.text
     samples = load_recording([out])
-    assert len(samples) == kept >= 50 * reached  # every sample up to the signal
+    assert len(samples) == kept >= 50 * (reached - 0.5)  # every sample up to the signal
     np.testing.assert_array_equal(np.diff(samples.stamps), 20_000_000)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cut"]
 
@@ -134,7 +135,7 @@ def test_sigkill_leaves_all_but_the_last_seconds_readable(tmp_path, capsys):
     rec.wait_for(10 + random.uniform(0.0, 4.0))
     rec.proc.send_signal(signal.SIGSTOP)  # frozen: what it reported is where it is
     time.sleep(0.3)
-    reached = rec.seconds + 1  # the samples of at most one more second were written
+    reached = rec.seconds + 1.5  # rounded, and at most one more second was written
     rec.proc.send_signal(signal.SIGKILL)
     assert rec.finish() == -signal.SIGKILL
     partial = tmp_path / "killed.partial"
@@ -149,7 +150,7 @@ def test_sigkill_leaves_all_but_the_last_seconds_readable(tmp_path, capsys):
     n = int(re.search(r"samples read (\d+)", built.out).group(1))
     with capsys.disabled():
         print(f"killed after {reached} s simulated; {n / 50:.2f} s of samples readable")
-    assert 50 * (reached - 5) <= n <= 50 * reached
+    assert 50 * (reached - 5.5) <= n <= 50 * reached
     assert {p: p.read_bytes() for p in partial.rglob("*") if p.is_file()} == before
     assert main(["record", "--minutes", "0.05", "--out", str(out)]) == 2  # names the leftover
     err = capsys.readouterr().err
