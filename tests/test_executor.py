@@ -12,6 +12,7 @@ import pytest
 
 from itcm.errors import InvalidSetting
 from itcm.executor import execute, map_tasks, parse_cluster, resolve_cluster
+from tests.processes import alive
 
 _state: dict[str, int] = {}
 
@@ -103,18 +104,11 @@ def _workers_started(folder: Path, n: int) -> list[int]:
 
 def _gone(pids: list[int], within: float) -> bool:
     end = time.monotonic() + within
-    while any(Path(f"/proc/{p}").exists() and _running(p) for p in pids):
+    while any(alive(p) for p in pids):
         if time.monotonic() > end:
             return False
         time.sleep(0.05)
     return True
-
-
-def _running(pid: int) -> bool:
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] not in "ZX"
-    except FileNotFoundError:
-        return False
 
 
 def test_stopping_early_ends_the_running_jobs(tmp_path):

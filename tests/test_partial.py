@@ -3,6 +3,8 @@ and the partial folder itself is only read."""
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import pytest
 
@@ -58,8 +60,6 @@ def test_a_bag_still_being_written_is_read_as_far_as_it_was_committed(
     """A recording that commits every 0.04 s of samples while the partial is read (the
     journal appears and vanishes mid-copy): every read succeeds, with whole chunks, by
     file copies or (none allowed) by SQLite's online backup."""
-    import threading
-
     monkeypatch.setattr(partial_module, "_SNAPSHOT_TRIES", file_copies)
 
     partial = tmp_path / "rec.partial"

@@ -24,6 +24,7 @@ from itcm.errors import InvalidRecording
 from itcm.partial import readable_bags
 from itcm.recording import load_recording
 from tests.paths import ROOT
+from tests.processes import alive
 
 _PROGRESS = re.compile(r"(\d+)/\d+ sim s")
 
@@ -85,14 +86,6 @@ def _children(pid: int) -> list[int]:
             if b"multiprocessing.spawn" in cmd:
                 found.append(int(child))
     return found
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except FileNotFoundError:
-        return False
-    return state not in ("Z", "X")
 
 
 def _wait_for_shards(partial: Path, scratch: Path, timeout: float = 90.0) -> None:
@@ -166,7 +159,7 @@ def test_workers_die_with_their_parent(tmp_path, capsys):
     assert len(workers) == 2
     rec.proc.send_signal(signal.SIGKILL)
     killed = time.monotonic()
-    while any(_alive(w) for w in workers) and time.monotonic() - killed < 10:
+    while any(alive(w) for w in workers) and time.monotonic() - killed < 10:
         time.sleep(0.01)
     died = time.monotonic() - killed
     rec.finish()
@@ -191,7 +184,7 @@ def test_parent_sigint_stops_the_workers_within_seconds(tmp_path):
     assert len(workers) == 2
     rec.proc.send_signal(signum)
     sent = time.monotonic()
-    while any(_alive(w) for w in workers) and time.monotonic() - sent < 10:
+    while any(alive(w) for w in workers) and time.monotonic() - sent < 10:
         time.sleep(0.01)
     stopped = time.monotonic() - sent
     assert rec.finish() == 128 + signum
