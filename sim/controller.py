@@ -55,11 +55,14 @@ The controller owns a separate MuJoCo model of the robot alone, rooted at
 
 from __future__ import annotations
 
+from ctypes import c_int
 from dataclasses import dataclass
 
+import daqp
 import mink
 import mujoco
 import numpy as np
+import qpsolvers
 from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting
@@ -243,6 +246,7 @@ class WholeBodyController:
         ]
         frozen = [dof[n] for n in HEAD_JOINTS] + ([] if s.use_lift else [dof[LIFT_JOINT]])
         self.constraints = [mink.DofFreezingTask(m, dof_indices=frozen)]
+        self._qp = _IkProblem(self, damping=1e-6)
 
     def reset(self, lift: float, q_arm: np.ndarray, head: np.ndarray | None = None) -> None:
         """Start from the measured state: lift [m], arm (7,) [rad], head (2,) [rad].
@@ -289,18 +293,109 @@ class WholeBodyController:
         return TrackingError(self.position_error(T_base_goal[:3, 3]), float(angle))
 
     def step(self, T_base_goal: np.ndarray) -> None:
-        """One control period toward `T_base_goal` (4, 4); updates the joint command."""
+        """One control period toward `T_base_goal` (4, 4); updates the joint command.
+
+        The QP is `mink.solve_ik`'s with tasks [frame, posture], the limits and the
+        DOF freezing as equality (damping 1e-6), assembled by `_IkProblem`."""
         self.task.set_target(mink.SE3.from_matrix(T_base_goal))
-        v = mink.solve_ik(
-            self.configuration,
-            [self.task, self.posture],
-            self.dt,
-            self.settings.solver,
-            damping=1e-6,
-            limits=self.limits,
-            constraints=self.constraints,
-        )
-        self.configuration.integrate_inplace(v, self.dt)
+        self.configuration.integrate_inplace(self._qp.velocity(), self.dt)
+
+
+class _IkProblem:
+    """The controller's QP, the same arrays as `mink.build_ik` gives and solved as
+    qpsolvers' DAQP interface solves it, bit for bit (`tests/test_controller.py`).
+
+    Why not `mink.solve_ik` itself: it rebuilds every part each period, and at 50 Hz
+    that generic assembly (Python per task and per limit, stacking, qpsolvers'
+    problem and solution objects) cost more than the solve and the physics together
+    (measured in a recording: 256 µs of the controller's period against 43 µs in
+    DAQP). Here the parts that never change for this controller are built once from
+    mink's own objects: the posture task's weighted Jacobian, the rows of the position
+    and velocity limits and the velocity bounds, the DOF freezing equality; per period
+    only the frame task (mink's `compute_qp_residual`), the posture error, the
+    position-limit bounds and the collision limit (mink's) are computed, in mink's
+    arithmetic. `mink.Configuration.check_limits`, which `solve_ik` calls first, is
+    left out: without `safety_break` it only logs.
+    """
+
+    def __init__(self, controller: WholeBodyController, damping: float) -> None:
+        c = controller
+        m, dt = c.model, c.dt
+        if (m.jnt_type == mujoco.mjtJoint.mjJNT_BALL).any():
+            raise InvalidSetting("the controller's model must have no ball joints")
+        self.configuration, self.dt, self.solver = c.configuration, dt, c.settings.solver
+        self.frame, self.posture = c.task, c.posture
+        self.position, velocity, self.collision = c.limits
+        self.damping = damping
+        self.model, self.nv = m, m.nv
+        # the posture task's weighted Jacobian: cost · I (mink's `_weighted_residual`)
+        self._W = np.zeros((6 + m.nv, m.nv))
+        self._W[6:] = self.posture.cost[:, None] * np.eye(m.nv)
+        self._e = np.zeros(6 + m.nv)
+        self._posture_error = np.empty(m.nv)
+        self._dq_max, self._dq_min = np.empty(m.nv), np.empty(m.nv)
+        P, Pv = self.position.projection_matrix, velocity.projection_matrix
+        G_fixed = np.vstack([P, -P, Pv, -Pv])
+        h_velocity = np.hstack([dt * velocity.limit, dt * velocity.limit])
+        (freeze,) = c.constraints
+        A = freeze.compute_jacobian(c.configuration)
+        b = -freeze.gain * freeze.compute_error(c.configuration)
+        self._npos = 2 * len(self.position.indices)
+        self._ncol = self.collision.max_num_contacts
+        self._nineq = len(G_fixed) + self._ncol
+        # DAQP's constraint matrix: inequalities, then the equalities (qpsolvers' order)
+        self._A = np.zeros((self._nineq + len(A), m.nv))
+        self._A[: len(G_fixed)] = G_fixed
+        self._A[self._nineq :] = A
+        self._bupper = np.empty(len(self._A))
+        self._bupper[self._npos : len(G_fixed)] = h_velocity
+        self._bupper[self._nineq :] = b
+        self._blower = np.full(len(self._A), -1e30)
+        self._sense = np.zeros(len(self._A), dtype=c_int)
+        self._sense[self._nineq :] = 5  # equality
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The QP at the configuration now, as DAQP takes it: `H` (nv, nv), `c` (nv,),
+        the constraint rows `A` (m, nv) (`G`, then the equality rows) and their upper
+        bounds (m,) (`h`, then `b`)."""
+        conf, m, nv = self.configuration, self.model, self.nv
+        W, e = self._W, self._e
+        W[:6], e[:6], mu_frame = self.frame.compute_qp_residual(conf)
+        q = conf.data.qpos
+        mujoco.mj_differentiatePos(m, self._posture_error, 1.0, self.posture.target_q, q)
+        e[6:] = self.posture.cost * (-self.posture.gain * self._posture_error)
+        mu_posture = self.posture.lm_damping * float(e[6:] @ e[6:])
+        H = W.T @ W
+        c = -(e @ W)
+        H.flat[:: nv + 1] += self.damping + (0.0 + mu_frame + mu_posture)
+        A, bupper = self._A.copy(), self._bupper.copy()
+        limit, n = self.position, self._npos // 2
+        mujoco.mj_differentiatePos(m, self._dq_max, 1.0, q, limit.upper)
+        mujoco.mj_differentiatePos(m, self._dq_min, 1.0, limit.lower, q)
+        bupper[:n] = limit.gain * self._dq_max[limit.indices]
+        bupper[n : 2 * n] = limit.gain * self._dq_min[limit.indices]
+        rows = slice(self._nineq - self._ncol, self._nineq)
+        A[rows], bupper[rows] = self.collision.compute_qp_inequalities(conf, self.dt)
+        return H, c, A, bupper
+
+    def velocity(self) -> np.ndarray:
+        """The QP's joint velocity (nv,) at the configuration now [rad/s, m/s].
+
+        Raises:
+            mink.NoSolutionFound: the solver found none (as `mink.solve_ik`).
+        """
+        H, c, A, bupper = self.arrays()
+        if self.solver == "daqp":  # qpsolvers' DAQP call, without its problem objects
+            x, _, exitflag, _ = daqp.solve(H, c, A, bupper, self._blower, self._sense)
+            found = exitflag > 0
+        else:
+            k = self._nineq
+            problem = qpsolvers.Problem(H, c, A[:k], bupper[:k], A[k:], bupper[k:])
+            solution = qpsolvers.solve_problem(problem, solver=self.solver)
+            x, found = solution.x, solution.found
+        if not found:
+            raise mink.NoSolutionFound(self.solver)
+        return x / self.dt
 
 
 def _urdf_velocity_limits(robot: RobotSettings | None) -> dict[str, float]:

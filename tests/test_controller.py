@@ -3,8 +3,10 @@ stays level and at height while the position falls short; the head is where it i
 
 from __future__ import annotations
 
+import mink
 import numpy as np
 import pytest
+import qpsolvers
 
 from itcm.errors import InvalidSetting
 from itcm.grid import matrix_from_rpy
@@ -155,6 +157,48 @@ def test_lift_frozen_unless_solved_for(physics):
         heights[use_lift] = slave.controller.lift
     assert heights[False] == pytest.approx(LIFT, abs=1e-9)
     assert heights[True] > LIFT + 0.02
+
+
+def test_the_qp_is_mink_s_bit_for_bit(rng):
+    """The controller's own QP assembly against `mink.build_ik` and `mink.solve_ik`
+    (what it replaced): the same arrays and the same velocity, to the last bit, along
+    runs toward goals in reach, out of reach and against the body, under both weights
+    and with the lift solved for (collision rows and limits active in some periods)."""
+    goals = _level_goals(np.array([[0.6, -0.3, 0.3], [1.4, 0.2, 0.0], [0.1, -0.25, 1.0]]))
+    goals[2, 2, 3] = 0.2  # beside the base, below the arm: the collision rows act
+    active = {"collision": 0, "position limit": 0}
+    for settings in (LEVEL_HOLDING, ControllerSettings(use_lift=True)):
+        controller = WholeBodyController(settings)
+        conf, tasks = controller.configuration, [controller.task, controller.posture]
+        args = (conf, tasks, controller.dt)
+        limits = {"damping": 1e-6, "limits": controller.limits}
+        limits["constraints"] = controller.constraints
+        pairs = controller.limits[2].max_num_contacts
+        limit_rows = 2 * len(controller.limits[0].indices)
+        for T_goal in goals:
+            controller.reset(LIFT, np.array(settings.posture) + rng.uniform(-0.3, 0.3, 7))
+            for _ in range(60):
+                controller.task.set_target(mink.SE3.from_matrix(T_goal))
+                problem = mink.build_ik(*args, **limits)
+                H, c, A, b = controller._qp.arrays()
+                k = len(problem.h)
+                for ours, theirs in ((H, problem.P), (c, problem.q), (A[:k], problem.G)):
+                    assert ours.tobytes() == theirs.tobytes()
+                assert A[k:].tobytes() == problem.A.tobytes()
+                assert b.tobytes() == np.concatenate([problem.h, problem.b]).tobytes()
+                v = mink.solve_ik(*args, settings.solver, **limits)
+                assert controller._qp.velocity().tobytes() == v.tobytes()
+                solution = qpsolvers.solve_problem(problem, solver=settings.solver)
+                active["collision"] += bool(np.isfinite(problem.h[-pairs:]).any())
+                active["position limit"] += bool((solution.z[:limit_rows] > 0).any())
+                conf.integrate_inplace(v, controller.dt)
+    assert min(active.values()) > 0, active
+
+
+def test_a_solver_other_than_daqp_is_asked_through_qpsolvers():
+    controller = WholeBodyController(ControllerSettings(solver="no_such_solver"))
+    with pytest.raises(qpsolvers.SolverNotFound, match="no_such_solver"):
+        controller.step(controller.frame_pose())
 
 
 def test_controller_settings_are_checked():
