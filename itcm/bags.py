@@ -30,7 +30,8 @@ from __future__ import annotations
 import operator
 import os
 import shutil
-from collections.abc import Sequence
+import struct
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import Any, Self
@@ -92,16 +93,81 @@ def _check_rigid(what: str, stamps: list[int], T: np.ndarray) -> None:
         raise InvalidSetting(f"{what} at stamp {stamps[k]} ns is not a finite rigid pose: {T[k]!r}")
 
 
-def _pose_msgs(T: np.ndarray) -> list[Any]:
-    """`geometry_msgs/msg/Pose` of each of the (M, 4, 4) poses."""
-    quats = Rotation.from_matrix(T[:, :3, :3]).as_quat().tolist()  # (x, y, z, w)
-    return [
-        _T["geometry_msgs/msg/Pose"](
-            position=_T["geometry_msgs/msg/Point"](x=x, y=y, z=z),
-            orientation=_T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
-        )
-        for (x, y, z), (qx, qy, qz, qw) in zip(T[:, :3, 3].tolist(), quats, strict=True)
-    ]
+def _pose_values(T: np.ndarray) -> np.ndarray:
+    """(M, 7) `geometry_msgs/msg/Pose` of each of the (M, 4, 4) poses: position x, y, z
+    [m], then the orientation's unit quaternion x, y, z, w (the message's field order)."""
+    return np.hstack([T[:, :3, 3], Rotation.from_matrix(T[:, :3, :3]).as_quat()])
+
+
+def _pose_msg(values: np.ndarray) -> Any:
+    x, y, z, qx, qy, qz, qw = values.tolist()
+    return _T["geometry_msgs/msg/Pose"](
+        position=_T["geometry_msgs/msg/Point"](x=x, y=y, z=z),
+        orientation=_T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw),
+    )
+
+
+_PROBE_STAMP_NS = 0x12345678 * _NS_PER_S + 0x0ABCDEF0  # a stamp whose bytes are unique
+_STAMP = struct.Struct("<iI")  # builtin_interfaces/Time: sec int32, nanosec uint32
+
+
+class _CdrLayout:
+    """A message type's CDR bytes with the stamp and fixed-size value fields patched in.
+
+    Why not rosbags' `serialize_cdr` for every message: it rebuilds the whole message
+    each time (a `/joint_states` message repeats its 17 joint names): 24 µs of the
+    40 µs a `/joint_states` message took, and two such per master sample. The bytes
+    here are still rosbags': `build(stamp_ns, *values)` makes the message, rosbags
+    serialises it once with probe values, and the stamp's and each field's offsets are
+    where the probe's bytes are found; a second probe must then give rosbags' bytes
+    exactly, else `ItcmError` (a layout that cannot be patched is refused, not written
+    wrong). Values are patched little-endian, as rosbags writes on this machine.
+
+    Args:
+        msgtype: the message type.
+        build: `build(stamp_ns, *values)` → the message, each value an array of the
+            dtype and size given.
+        fields: (dtype, size ≥ 1) of each patched value; the other fields never change.
+    """
+
+    def __init__(
+        self, msgtype: str, build: Callable[..., Any], fields: Sequence[tuple[str, int]]
+    ) -> None:
+        self.msgtype = msgtype
+        self.dtypes = [np.dtype(dtype).newbyteorder("<") for dtype, _ in fields]
+        probes = [self._probe(k, dtype, n) for k, (dtype, n) in enumerate(fields)]
+        data = bytes(_TYPESTORE.serialize_cdr(build(_PROBE_STAMP_NS, *probes), msgtype))
+        self.template = bytearray(data)
+        self.stamp_at = self._find(data, _STAMP.pack(*divmod(_PROBE_STAMP_NS, _NS_PER_S)))
+        self.spans = []
+        for probe, dtype in zip(probes, self.dtypes, strict=True):
+            raw = probe.astype(dtype).tobytes()
+            at = self._find(data, raw)
+            self.spans.append(slice(at, at + len(raw)))
+        values = [-p - 3 for p in probes]
+        check = _TYPESTORE.serialize_cdr(build(_PROBE_STAMP_NS + 1, *values), msgtype)
+        if self.pack(_PROBE_STAMP_NS + 1, *values) != bytes(check):
+            raise ItcmError(f"{msgtype}: its CDR layout cannot be patched in place")
+
+    @staticmethod
+    def _probe(k: int, dtype: str, n: int) -> np.ndarray:
+        """Values of field `k` whose bytes appear nowhere else in the message."""
+        base = 0x5A5A0000 if np.dtype(dtype).kind in "iu" else 0.25
+        return (base + 1000 * (k + 1) + np.arange(n)).astype(dtype)
+
+    def _find(self, data: bytes, raw: bytes) -> int:
+        at = data.find(raw)
+        if at < 0 or data.find(raw, at + 1) >= 0:
+            raise ItcmError(f"{self.msgtype}: a field's place in its CDR bytes is not unique")
+        return at
+
+    def pack(self, stamp_ns: int, *values: np.ndarray) -> bytes:
+        """The message's CDR bytes at `stamp_ns` [ns] with `values` (the fields' order)."""
+        buf = self.template
+        _STAMP.pack_into(buf, self.stamp_at, *divmod(stamp_ns, _NS_PER_S))
+        for span, dtype, value in zip(self.spans, self.dtypes, values, strict=True):
+            buf[span] = np.asarray(value, dtype).tobytes()
+        return bytes(buf)
 
 
 class BagWriter:
@@ -146,6 +212,7 @@ class BagWriter:
         self._poses: dict[str, Connection] = {}
         self._no_values = np.zeros(0)
         self._no_axes = np.zeros(0, dtype=np.float32)
+        self._layouts: dict[Any, _CdrLayout] = {}
         self._writer: Writer | None = None
         try:
             # a signal while the bag is being created waits until it is open, and then
@@ -231,22 +298,62 @@ class BagWriter:
         q = self._vector("position", position, stamp)
         if q.size == 0:
             raise InvalidSetting(f"position at stamp {stamp} ns is required")
-        bad = np.flatnonzero(~np.isfinite(q))
-        if bad.size:
+        if not np.isfinite(q).all():
+            bad = np.flatnonzero(~np.isfinite(q))
             raise InvalidSetting(
                 f"position of {self.joint_names[bad[0]]} at stamp {stamp} ns is {q[bad[0]]}"
             )
         self._commit_before(stamp)
-        msg = _T[JOINT_STATE_TYPE](
-            header=_header(stamp, ""),
-            name=list(self.joint_names),
-            position=q,
-            velocity=self._vector("velocity", velocity, stamp),
-            effort=self._vector("effort", effort, stamp),
-        )
-        data = _TYPESTORE.serialize_cdr(msg, JOINT_STATE_TYPE)
+        optional = {"velocity": velocity, "effort": effort}
+        values = [self._vector(k, v, stamp) for k, v in optional.items() if v is not None]
+        layout = self._joint_state_layout(velocity is not None, effort is not None)
+        data = layout.pack(stamp, q, *values)
         with uninterrupted():  # the message and its count in the metadata, or neither
             writer.write(self._joint_states, stamp, data)
+
+    def _joint_state_layout(self, velocity: bool, effort: bool) -> _CdrLayout:
+        """The `/joint_states` layout with position, and velocity and effort if given."""
+        key = (JOINT_STATE_TYPE, velocity, effort)
+        layout = self._layouts.get(key)
+        if layout is None:
+            n = len(self.joint_names)
+
+            def build(stamp: int, q: np.ndarray, *rest: np.ndarray) -> Any:
+                values = iter(rest)
+                return _T[JOINT_STATE_TYPE](
+                    header=_header(stamp, ""),
+                    name=list(self.joint_names),
+                    position=q,
+                    velocity=next(values) if velocity else self._no_values,
+                    effort=next(values) if effort else self._no_values,
+                )
+
+            fields = [("f8", n)] * (1 + velocity + effort)
+            layout = self._layouts[key] = _CdrLayout(JOINT_STATE_TYPE, build, fields)
+        return layout
+
+    def _pose_layout(self, frame_id: str) -> _CdrLayout:
+        """The `PoseStamped` layout in `frame_id`: its (7,) pose (`_pose_values`)."""
+        key = (POSE_TYPE, frame_id)
+        layout = self._layouts.get(key)
+        if layout is None:
+
+            def build(stamp: int, pose: np.ndarray) -> Any:
+                return _T[POSE_TYPE](header=_header(stamp, frame_id), pose=_pose_msg(pose))
+
+            layout = self._layouts[key] = _CdrLayout(POSE_TYPE, build, [("f8", 7)])
+        return layout
+
+    def _buttons_layout(self) -> _CdrLayout:
+        """The `/master/buttons` layout: no axes, its (2,) int32 buttons."""
+        layout = self._layouts.get(JOY_TYPE)
+        if layout is None:
+
+            def build(stamp: int, buttons: np.ndarray) -> Any:
+                return _T[JOY_TYPE](header=_header(stamp, ""), axes=self._no_axes, buttons=buttons)
+
+            layout = self._layouts[JOY_TYPE] = _CdrLayout(JOY_TYPE, build, [("i4", 2)])
+        return layout
 
     def write_master(
         self, stamp_ns: int, T_base_pen: np.ndarray, coupled: bool, gripper: bool
@@ -296,13 +403,12 @@ class BagWriter:
             return
         self._commit_before(stamps[0])
         pressed = buttons.astype(bool).astype(np.int32)
+        poses, joys = self._pose_layout(MASTER_FRAME), self._buttons_layout()
         with uninterrupted():
             pose_conn, joy_conn = self._master or self._add_master(writer)
-            for stamp, p, b in zip(stamps, _pose_msgs(T), pressed, strict=True):
-                pose = _T[POSE_TYPE](header=_header(stamp, MASTER_FRAME), pose=p)
-                joy = _T[JOY_TYPE](header=_header(stamp, ""), axes=self._no_axes, buttons=b)
-                writer.write(pose_conn, stamp, _TYPESTORE.serialize_cdr(pose, POSE_TYPE))
-                writer.write(joy_conn, stamp, _TYPESTORE.serialize_cdr(joy, JOY_TYPE))
+            for stamp, p, b in zip(stamps, _pose_values(T), pressed, strict=True):
+                writer.write(pose_conn, stamp, poses.pack(stamp, p))
+                writer.write(joy_conn, stamp, joys.pack(stamp, b))
 
     def _add_master(self, writer: Writer) -> tuple[Connection, Connection]:
         self._master = (
@@ -338,10 +444,10 @@ class BagWriter:
         if not stamps:
             return
         self._commit_before(stamps[0])
+        layout = self._pose_layout(frame_id)
         with uninterrupted():
-            for stamp, pose in zip(stamps, _pose_msgs(T), strict=True):
-                msg = _T[POSE_TYPE](header=_header(stamp, frame_id), pose=pose)
-                writer.write(conn, stamp, _TYPESTORE.serialize_cdr(msg, POSE_TYPE))
+            for stamp, pose in zip(stamps, _pose_values(T), strict=True):
+                writer.write(conn, stamp, layout.pack(stamp, pose))
 
     def close(self) -> None:
         """Finish the bag and move it onto `path`; calling it again does nothing.

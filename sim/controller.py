@@ -297,7 +297,10 @@ class WholeBodyController:
 
         The QP is `mink.solve_ik`'s with tasks [frame, posture], the limits and the
         DOF freezing as equality (damping 1e-6), assembled by `_IkProblem`."""
-        self.task.set_target(mink.SE3.from_matrix(T_base_goal))
+        goal = np.empty(7)  # `mink.SE3.from_matrix`'s wxyz_xyz, without its copies
+        mujoco.mju_mat2Quat(goal[:4], T_base_goal[:3, :3].ravel())
+        goal[4:] = T_base_goal[:3, 3]
+        self.task.transform_target_to_world = mink.SE3(goal)
         self.configuration.integrate_inplace(self._qp.velocity(), self.dt)
 
 

@@ -138,6 +138,42 @@ def test_master_topics_round_trip(tmp_path: Path) -> None:
     assert all(joy.axes.size == 0 for _, _, joy in joys)
 
 
+def test_every_message_is_the_bytes_rosbags_serialises(tmp_path: Path) -> None:
+    """The writer patches stamps and values into CDR bytes laid out once by rosbags: each
+    message read back, deserialised and serialised again by rosbags gives its bytes
+    (joint states with and without velocity and effort, master pose and buttons, poses
+    in another frame), over stamps that carry into the seconds and the sign of zero."""
+    rng = np.random.default_rng(11)
+    n, j = 30, len(NAMES)
+    stamps = T0_NS + rng.integers(0, 3_000_000_000, n).cumsum()
+    T = np.tile(np.eye(4), (n, 1, 1))
+    T[:, :3, :3] = Rotation.random(n, random_state=12).as_matrix()
+    T[:, :3, 3] = rng.uniform(-1.0, 1.0, (n, 3))
+    q = rng.uniform(-3.0, 3.0, (n, j))
+    q[0] = -0.0
+    with BagWriter(tmp_path / "run", NAMES) as bag:
+        for k, t in enumerate(stamps.tolist()):
+            velocity = rng.normal(size=j) if k % 2 else None
+            effort = rng.normal(size=j) if k % 3 else None
+            bag.write_joint_state(t, q[k], velocity, effort)
+        bag.write_master_many(stamps, T, rng.integers(0, 2, n), rng.integers(0, 2, n))
+        bag.write_poses("/truth/tcp_pose", "base_footprint", stamps, T)
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    types = {
+        JOINT_STATES_TOPIC: "sensor_msgs/msg/JointState",
+        MASTER_POSE_TOPIC: "geometry_msgs/msg/PoseStamped",
+        MASTER_BUTTONS_TOPIC: "sensor_msgs/msg/Joy",
+        "/truth/tcp_pose": "geometry_msgs/msg/PoseStamped",
+    }
+    for topic, msgtype in types.items():
+        msgs = _messages(tmp_path / "run", topic)
+        assert len(msgs) == n
+        for _, raw, msg in msgs:
+            assert bytes(store.serialize_cdr(msg, msgtype)) == raw
+    first = _messages(tmp_path / "run", JOINT_STATES_TOPIC)[0][2]
+    assert np.signbit(first.position).all()
+
+
 def test_master_batch_equals_single_samples(tmp_path: Path) -> None:
     n = 25
     T = np.tile(np.eye(4), (n, 1, 1))
