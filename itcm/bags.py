@@ -266,17 +266,6 @@ class BagWriter:
             raise ItcmError(f"{self.path}: the bag is closed, nothing more can be written")
         return self._writer
 
-    def _vector(self, name: str, value: np.ndarray | None, stamp_ns: int) -> np.ndarray:
-        if value is None:
-            return self._no_values
-        v = np.array(value, dtype=np.float64)
-        if v.shape != (len(self.joint_names),):
-            raise InvalidSetting(
-                f"{name} at stamp {stamp_ns} ns must have shape ({len(self.joint_names)},), "
-                f"got {v.shape}"
-            )
-        return v
-
     def write_joint_state(
         self,
         stamp_ns: int,
@@ -293,23 +282,56 @@ class BagWriter:
             velocity: (J,) joint velocities [rad/s or m/s], or None (not recorded).
             effort: (J,) joint efforts [N·m or N], or None (not recorded).
         """
+        rows = (None if v is None else np.asarray(v, np.float64)[None] for v in (velocity, effort))
+        self.write_joint_states([stamp_ns], np.asarray(position, np.float64)[None], *rows)
+
+    def write_joint_states(
+        self,
+        stamps_ns: Sequence[int] | np.ndarray,
+        positions: np.ndarray,
+        velocities: np.ndarray | None = None,
+        efforts: np.ndarray | None = None,
+    ) -> None:
+        """`write_joint_state` for M messages at once, in order.
+
+        Shapes and stamps are checked before any message is written; the messages
+        before the first with a position that is not finite are written, then
+        `InvalidSetting` names it.
+
+        Args:
+            stamps_ns: (M,) sample times [ns since the epoch].
+            positions: (M, J) joint positions [rad or m].
+            velocities: (M, J) joint velocities [rad/s or m/s], or None (not recorded).
+            efforts: (M, J) joint efforts [N·m or N], or None (not recorded).
+        """
         writer = self._open_writer()
-        stamp = _stamp(stamp_ns)
-        q = self._vector("position", position, stamp)
-        if q.size == 0:
-            raise InvalidSetting(f"position at stamp {stamp} ns is required")
-        if not np.isfinite(q).all():
-            bad = np.flatnonzero(~np.isfinite(q))
+        stamps = [_stamp(s) for s in np.asarray(stamps_ns).reshape(-1).tolist()]
+        given = {"position": positions, "velocity": velocities, "effort": efforts}
+        values = [self._rows(k, v, stamps) for k, v in given.items() if v is not None]
+        q = values[0]
+        finite = np.isfinite(q).all(axis=1)
+        good = len(stamps) if finite.all() else int(np.argmin(finite))
+        layout = self._joint_state_layout(velocities is not None, efforts is not None)
+        with uninterrupted():  # the messages and their count in the metadata, or none
+            for k in range(good):
+                self._commit_before(stamps[k])
+                data = layout.pack(stamps[k], *(v[k] for v in values))
+                writer.write(self._joint_states, stamps[k], data)
+        if good < len(stamps):
+            j = int(np.flatnonzero(~np.isfinite(q[good]))[0])
             raise InvalidSetting(
-                f"position of {self.joint_names[bad[0]]} at stamp {stamp} ns is {q[bad[0]]}"
+                f"position of {self.joint_names[j]} at stamp {stamps[good]} ns is {q[good, j]}"
             )
-        self._commit_before(stamp)
-        optional = {"velocity": velocity, "effort": effort}
-        values = [self._vector(k, v, stamp) for k, v in optional.items() if v is not None]
-        layout = self._joint_state_layout(velocity is not None, effort is not None)
-        data = layout.pack(stamp, q, *values)
-        with uninterrupted():  # the message and its count in the metadata, or neither
-            writer.write(self._joint_states, stamp, data)
+
+    def _rows(self, name: str, value: np.ndarray, stamps: list[int]) -> np.ndarray:
+        """`value` as (M, J) float64 for the M `stamps`, else `InvalidSetting`."""
+        v = np.asarray(value, dtype=np.float64)
+        if v.shape != (len(stamps), len(self.joint_names)):
+            raise InvalidSetting(
+                f"{name} must have shape ({len(self.joint_names)},) per message, got "
+                f"{v.shape} for {len(stamps)} stamps from {stamps[:1]} ns"
+            )
+        return v
 
     def _joint_state_layout(self, velocity: bool, effort: bool) -> _CdrLayout:
         """The `/joint_states` layout with position, and velocity and effort if given."""

@@ -32,6 +32,10 @@ BASE_FRAME = "base_footprint"
 class BagSink:
     """Writes the loop into a ROS 2 bag at `path` (closed, and renamed there, by `close`).
 
+    The joint states of an operator update are written together at its end (and at
+    `close`), in the order of the periods, before that update's pen samples: the
+    same messages in the same order as one at a time.
+
     Args:
         path: the bag's folder.
         joint_state_hz: `/joint_states` rate [Hz]; must divide the control rate.
@@ -52,6 +56,7 @@ class BagSink:
         self.bag = BagWriter(path, ROBOT_JOINTS)
         self.joint_states = self.master_samples = 0
         self._every: int | None = None
+        self._pending: list[tuple[int, np.ndarray, np.ndarray]] = []  # stamp, q, dq
 
     def period(self, loop: TeleopLoop) -> None:
         if self._every is None:
@@ -64,15 +69,17 @@ class BagSink:
                 )
         if loop.periods % self._every == 0:
             physics, stamp = loop.physics, loop.stamp_ns
-            self.bag.write_joint_state(stamp, physics.joint_positions(), physics.joint_velocities())
-            self.joint_states += 1
-            if self.truth:
+            self._pending.append((stamp, physics.joint_positions(), physics.joint_velocities()))
+            if self.truth:  # each joint state, then the truth of its instant
+                self._write_joint_states()
                 truth = loop.truth()
                 self.bag.write_poses(TRUTH_TCP_TOPIC, BASE_FRAME, [stamp], truth.T_base_tcp[None])
                 if truth.T_base_cup is not None:
                     self.bag.write_poses(
                         TRUTH_CUP_TOPIC, BASE_FRAME, [stamp], truth.T_base_cup[None]
                     )
+        if loop.window_end:
+            self._write_joint_states()
         if self.master_log and loop.window_end:
             pen = loop.window_pen
             self.bag.write_master_many(
@@ -80,8 +87,22 @@ class BagSink:
             )
             self.master_samples += len(pen.t)
 
+    def _write_joint_states(self) -> None:
+        """Write the joint states held since the last write."""
+        if not self._pending:
+            return
+        stamps, q, dq = zip(*self._pending, strict=True)
+        self._pending = []
+        self.bag.write_joint_states(stamps, np.stack(q), np.stack(dq))
+        self.joint_states += len(stamps)
+
     def close(self) -> None:
-        self.bag.close()
+        """Write the joint states held, then close the bag (twice does nothing)."""
+        try:
+            if not self.bag.closed:
+                self._write_joint_states()
+        finally:
+            self.bag.close()
 
 
 class VideoSink:

@@ -174,6 +174,33 @@ def test_every_message_is_the_bytes_rosbags_serialises(tmp_path: Path) -> None:
     assert np.signbit(first.position).all()
 
 
+def test_joint_state_batch_equals_single_messages(tmp_path: Path) -> None:
+    stamps, q, dq = _stream(5, seconds=1.0)
+    with BagWriter(tmp_path / "one" / "run", NAMES) as bag:
+        for t, qk, dqk in zip(stamps.tolist(), q, dq, strict=True):
+            bag.write_joint_state(t, qk, velocity=dqk)
+    with BagWriter(tmp_path / "many" / "run", NAMES) as bag:
+        bag.write_joint_states(stamps[:20], q[:20], dq[:20])
+        bag.write_joint_states(stamps[20:], q[20:], dq[20:])
+    one = _messages(tmp_path / "one" / "run", JOINT_STATES_TOPIC)
+    many = _messages(tmp_path / "many" / "run", JOINT_STATES_TOPIC)
+    assert len(many) == 50
+    assert [(t, raw) for t, raw, _ in one] == [(t, raw) for t, raw, _ in many]
+
+
+def test_a_batch_keeps_the_messages_before_a_bad_position(tmp_path: Path) -> None:
+    stamps, q, _ = _stream(6, seconds=0.2)
+    q[6, 2] = np.inf
+    with BagWriter(tmp_path / "run", NAMES) as bag:
+        with pytest.raises(InvalidSetting, match=f"{NAMES[2]} at stamp {stamps[6]} ns is inf"):
+            bag.write_joint_states(stamps, q)
+        with pytest.raises(InvalidSetting, match=r"\(10,\) per message, got \(9, 10\)"):
+            bag.write_joint_states(stamps, q[:9])
+    msgs = _messages(tmp_path / "run", JOINT_STATES_TOPIC)
+    assert [t for t, _, _ in msgs] == stamps[:6].tolist()
+    np.testing.assert_array_equal(np.stack([m.position for _, _, m in msgs]), q[:6])
+
+
 def test_master_batch_equals_single_samples(tmp_path: Path) -> None:
     n = 25
     T = np.tile(np.eye(4), (n, 1, 1))
