@@ -63,6 +63,7 @@ import mink
 import mujoco
 import numpy as np
 import qpsolvers
+from mink.limits.collision_avoidance_limit import compute_contact_normal_jacobian
 from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting
@@ -316,9 +317,9 @@ class _IkProblem:
     mink's own objects: the posture task's weighted Jacobian, the rows of the position
     and velocity limits and the velocity bounds, the DOF freezing equality; per period
     only the frame task (mink's `compute_qp_residual`), the posture error, the
-    position-limit bounds and the collision limit (mink's) are computed, in mink's
-    arithmetic. `mink.Configuration.check_limits`, which `solve_ik` calls first, is
-    left out: without `safety_break` it only logs.
+    position-limit bounds and the collision rows are computed, in mink's arithmetic.
+    `mink.Configuration.check_limits`, which `solve_ik` calls first, is left out:
+    without `safety_break` it only logs.
     """
 
     def __init__(self, controller: WholeBodyController, damping: float) -> None:
@@ -356,6 +357,17 @@ class _IkProblem:
         self._blower = np.full(len(self._A), -1e30)
         self._sense = np.zeros(len(self._A), dtype=c_int)
         self._sense[self._nineq :] = 5  # equality
+        self._collision_rows = slice(self._nineq - self._ncol, self._nineq)
+        pairs = np.array(self.collision.geom_id_pairs, dtype=int).reshape(-1, 2)
+        if not (m.geom_rbound[pairs] > 0).all():
+            raise InvalidSetting("the controller's collision geoms must be bounded (no planes)")
+        self._pairs = [(int(g1), int(g2)) for g1, g2 in pairs]
+        self._g1, self._g2 = pairs[:, 0], pairs[:, 1]
+        bound = m.geom_rbound[self._g1] + m.geom_rbound[self._g2]
+        bound = bound + self.collision.collision_detection_distance
+        self._bound_sq = bound * bound
+        self._fromto, self._normal = np.empty(6), np.empty(3)
+        self._jac1, self._jac2 = np.empty((3, m.nv)), np.empty((3, m.nv))
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The QP at the configuration now, as DAQP takes it: `H` (nv, nv), `c` (nv,),
@@ -371,15 +383,41 @@ class _IkProblem:
         H = W.T @ W
         c = -(e @ W)
         H.flat[:: nv + 1] += self.damping + (0.0 + mu_frame + mu_posture)
-        A, bupper = self._A.copy(), self._bupper.copy()
+        A, bupper = self._A, self._bupper  # DAQP leaves its inputs as they are
         limit, n = self.position, self._npos // 2
         mujoco.mj_differentiatePos(m, self._dq_max, 1.0, q, limit.upper)
         mujoco.mj_differentiatePos(m, self._dq_min, 1.0, limit.lower, q)
         bupper[:n] = limit.gain * self._dq_max[limit.indices]
         bupper[n : 2 * n] = limit.gain * self._dq_min[limit.indices]
-        rows = slice(self._nineq - self._ncol, self._nineq)
-        A[rows], bupper[rows] = self.collision.compute_qp_inequalities(conf, self.dt)
+        self._collisions(A[self._collision_rows], bupper[self._collision_rows])
         return H, c, A, bupper
+
+    def _collisions(self, G: np.ndarray, h: np.ndarray) -> None:
+        """`mink.CollisionAvoidanceLimit.compute_qp_inequalities` into the rows `G`
+        (pairs, nv) and bounds `h` (pairs,): the same bounding-sphere broadphase and
+        per-pair rows (mink's `compute_contact_normal_jacobian`), without its per-call
+        buffers."""
+        limit, m, data = self.collision, self.model, self.configuration.data
+        distmax = limit.collision_detection_distance
+        min_dist = limit.minimum_distance_from_collisions
+        G[:] = 0.0
+        h[:] = np.inf
+        diff = data.geom_xpos[self._g1] - data.geom_xpos[self._g2]
+        near = np.flatnonzero(np.einsum("ij,ij->i", diff, diff) <= self._bound_sq)
+        fromto = self._fromto
+        for k in near.tolist():
+            g1, g2 = self._pairs[k]
+            dist = mujoco.mj_geomDistance(m, data, g1, g2, distmax, fromto)
+            if abs(dist - distmax) < 1e-12:  # farther than distmax
+                continue
+            row = compute_contact_normal_jacobian(
+                m, data, g1, g2, fromto, self._normal, self._jac1, self._jac2
+            )
+            if dist > min_dist:
+                h[k] = (limit.gain * (dist - min_dist) / self.dt) + limit.bound_relaxation
+            else:
+                h[k] = limit.bound_relaxation
+            G[k] = (-1.0 if dist >= 0 else 1.0) * row
 
     def velocity(self) -> np.ndarray:
         """The QP's joint velocity (nv,) at the configuration now [rad/s, m/s].
