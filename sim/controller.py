@@ -264,17 +264,17 @@ class WholeBodyController:
 
     @property
     def q_arm(self) -> np.ndarray:
-        """Commanded arm joints (7,) [rad] (a copy)."""
-        return self.configuration.q[self._arm].copy()
+        """Commanded arm joints (7,) [rad] (a copy: indexed by an array)."""
+        return self.configuration.data.qpos[self._arm]
 
     @property
     def lift(self) -> float:
-        return float(self.configuration.q[self._lift])
+        return float(self.configuration.data.qpos[self._lift])
 
     @property
     def head(self) -> np.ndarray:
-        """Head joints (2,) [rad] of the controller's model (a copy)."""
-        return self.configuration.q[self._head].copy()
+        """Head joints (2,) [rad] of the controller's model (a copy: indexed by an array)."""
+        return self.configuration.data.qpos[self._head]
 
     def frame_pose(self) -> np.ndarray:
         """`T_base_frame` (4, 4) of the controlled frame at the commanded joints."""
