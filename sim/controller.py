@@ -311,15 +311,17 @@ class _IkProblem:
 
     Why not `mink.solve_ik` itself: it rebuilds every part each period, and at 50 Hz
     that generic assembly (Python per task and per limit, stacking, qpsolvers'
-    problem and solution objects) cost more than the solve and the physics together
-    (measured in a recording: 256 µs of the controller's period against 43 µs in
-    DAQP). Here the parts that never change for this controller are built once from
-    mink's own objects: the posture task's weighted Jacobian, the rows of the position
-    and velocity limits and the velocity bounds, the DOF freezing equality; per period
-    only the frame task (mink's `compute_qp_residual`), the posture error, the
-    position-limit bounds and the collision rows are computed, in mink's arithmetic.
-    `mink.Configuration.check_limits`, which `solve_ik` calls first, is left out:
-    without `safety_break` it only logs.
+    problem and solution objects) cost more than the physics (measured in a
+    recording: 256 µs of the controller's period, 43 µs of it in qpsolvers and DAQP,
+    against 162 µs of physics; now ≈ 125 µs). Here the parts that never change for
+    this controller are built once, from mink's own objects, when the controller is
+    made (the tasks' costs and the limits are not read again): the posture task's
+    weighted Jacobian, the rows of the position and velocity limits and the velocity
+    bounds, the DOF freezing equality. Per period only the frame task (mink's
+    `compute_qp_residual`), the posture error, the position-limit bounds and the
+    collision rows are computed, in mink's arithmetic. `mink.Configuration.
+    check_limits`, which `solve_ik` calls first, is left out: without `safety_break`
+    it only logs.
     """
 
     def __init__(self, controller: WholeBodyController, damping: float) -> None:

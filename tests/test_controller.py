@@ -161,37 +161,40 @@ def test_lift_frozen_unless_solved_for(physics):
 
 def test_the_qp_is_mink_s_bit_for_bit(rng):
     """The controller's own QP assembly against `mink.build_ik` and `mink.solve_ik`
-    (what it replaced): the same arrays and the same velocity, to the last bit, along
-    runs toward goals in reach, out of reach and against the body, under both weights
-    and with the lift solved for (collision rows and limits active in some periods)."""
+    (what it replaced), run by a twin controller beside it: the same arrays every
+    period and the same commanded joints, to the last bit, along runs toward goals in
+    reach, out of reach and against the body, under both weights and with the lift
+    solved for (collision rows and position limits active in some periods)."""
     goals = _level_goals(np.array([[0.6, -0.3, 0.3], [1.4, 0.2, 0.0], [0.1, -0.25, 1.0]]))
     goals[2, 2, 3] = 0.2  # beside the base, below the arm: the collision rows act
     active = {"collision": 0, "position limit": 0}
     for settings in (LEVEL_HOLDING, ControllerSettings(use_lift=True)):
-        controller = WholeBodyController(settings)
-        conf, tasks = controller.configuration, [controller.task, controller.posture]
-        args = (conf, tasks, controller.dt)
-        limits = {"damping": 1e-6, "limits": controller.limits}
-        limits["constraints"] = controller.constraints
-        pairs = controller.limits[2].max_num_contacts
-        limit_rows = 2 * len(controller.limits[0].indices)
+        ours, twin = WholeBodyController(settings), WholeBodyController(settings)
+        conf = twin.configuration
+        args = (conf, [twin.task, twin.posture], twin.dt)
+        kwargs = {"damping": 1e-6, "limits": twin.limits, "constraints": twin.constraints}
+        pairs = twin.limits[2].max_num_contacts
+        limit_rows = 2 * len(twin.limits[0].indices)
         for T_goal in goals:
-            controller.reset(LIFT, np.array(settings.posture) + rng.uniform(-0.3, 0.3, 7))
+            q0 = np.array(settings.posture) + rng.uniform(-0.3, 0.3, 7)
+            ours.reset(LIFT, q0)
+            twin.reset(LIFT, q0)
             for _ in range(60):
-                controller.task.set_target(mink.SE3.from_matrix(T_goal))
-                problem = mink.build_ik(*args, **limits)
-                H, c, A, b = controller._qp.arrays()
+                twin.task.set_target(mink.SE3.from_matrix(T_goal))
+                problem = mink.build_ik(*args, **kwargs)
+                ours.task.set_target(mink.SE3.from_matrix(T_goal))
+                H, c, A, b = ours._qp.arrays()
                 k = len(problem.h)
-                for ours, theirs in ((H, problem.P), (c, problem.q), (A[:k], problem.G)):
-                    assert ours.tobytes() == theirs.tobytes()
+                for mine, theirs in ((H, problem.P), (c, problem.q), (A[:k], problem.G)):
+                    assert mine.tobytes() == theirs.tobytes()
                 assert A[k:].tobytes() == problem.A.tobytes()
                 assert b.tobytes() == np.concatenate([problem.h, problem.b]).tobytes()
-                v = mink.solve_ik(*args, settings.solver, **limits)
-                assert controller._qp.velocity().tobytes() == v.tobytes()
                 solution = qpsolvers.solve_problem(problem, solver=settings.solver)
                 active["collision"] += bool(np.isfinite(problem.h[-pairs:]).any())
                 active["position limit"] += bool((solution.z[:limit_rows] > 0).any())
-                conf.integrate_inplace(v, controller.dt)
+                conf.integrate_inplace(mink.solve_ik(*args, settings.solver, **kwargs), twin.dt)
+                ours.step(T_goal)
+                assert ours.configuration.q.tobytes() == conf.q.tobytes()
     assert min(active.values()) > 0, active
 
 
