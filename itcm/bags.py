@@ -146,7 +146,7 @@ class _CdrLayout:
             self.spans.append(slice(at, at + len(raw)))
         values = [-p - 3 for p in probes]
         check = _TYPESTORE.serialize_cdr(build(_PROBE_STAMP_NS + 1, *values), msgtype)
-        if self.pack(_PROBE_STAMP_NS + 1, *values) != bytes(check):
+        if self.pack([_PROBE_STAMP_NS + 1], *(v[None] for v in values)) != [bytes(check)]:
             raise ItcmError(f"{msgtype}: its CDR layout cannot be patched in place")
 
     @staticmethod
@@ -161,13 +161,20 @@ class _CdrLayout:
             raise ItcmError(f"{self.msgtype}: a field's place in its CDR bytes is not unique")
         return at
 
-    def pack(self, stamp_ns: int, *values: np.ndarray) -> bytes:
-        """The message's CDR bytes at `stamp_ns` [ns] with `values` (the fields' order)."""
-        buf = self.template
-        _STAMP.pack_into(buf, self.stamp_at, *divmod(stamp_ns, _NS_PER_S))
-        for span, dtype, value in zip(self.spans, self.dtypes, values, strict=True):
-            buf[span] = np.asarray(value, dtype).tobytes()
-        return bytes(buf)
+    def pack(self, stamps_ns: list[int], *values: np.ndarray) -> list[bytes]:
+        """The CDR bytes of M messages at `stamps_ns` [ns] with `values` (M, size) each
+        (the fields' order)."""
+        buf, out = self.template, []
+        raws = [
+            memoryview(np.asarray(v, d).tobytes()) for v, d in zip(values, self.dtypes, strict=True)
+        ]
+        sizes = [span.stop - span.start for span in self.spans]
+        for k, stamp in enumerate(stamps_ns):
+            _STAMP.pack_into(buf, self.stamp_at, *divmod(stamp, _NS_PER_S))
+            for span, raw, n in zip(self.spans, raws, sizes, strict=True):
+                buf[span] = raw[k * n : (k + 1) * n]
+            out.append(bytes(buf))
+        return out
 
 
 class BagWriter:
@@ -312,11 +319,11 @@ class BagWriter:
         finite = np.isfinite(q).all(axis=1)
         good = len(stamps) if finite.all() else int(np.argmin(finite))
         layout = self._joint_state_layout(velocities is not None, efforts is not None)
+        messages = layout.pack(stamps[:good], *(v[:good] for v in values))
         with uninterrupted():  # the messages and their count in the metadata, or none
-            for k in range(good):
-                self._commit_before(stamps[k])
-                data = layout.pack(stamps[k], *(v[k] for v in values))
-                writer.write(self._joint_states, stamps[k], data)
+            for stamp, data in zip(stamps, messages, strict=False):
+                self._commit_before(stamp)
+                writer.write(self._joint_states, stamp, data)
         if good < len(stamps):
             j = int(np.flatnonzero(~np.isfinite(q[good]))[0])
             raise InvalidSetting(
@@ -425,12 +432,13 @@ class BagWriter:
             return
         self._commit_before(stamps[0])
         pressed = buttons.astype(bool).astype(np.int32)
-        poses, joys = self._pose_layout(MASTER_FRAME), self._buttons_layout()
+        poses = self._pose_layout(MASTER_FRAME).pack(stamps, _pose_values(T))
+        joys = self._buttons_layout().pack(stamps, pressed)
         with uninterrupted():
             pose_conn, joy_conn = self._master or self._add_master(writer)
-            for stamp, p, b in zip(stamps, _pose_values(T), pressed, strict=True):
-                writer.write(pose_conn, stamp, poses.pack(stamp, p))
-                writer.write(joy_conn, stamp, joys.pack(stamp, b))
+            for stamp, pose, joy in zip(stamps, poses, joys, strict=True):
+                writer.write(pose_conn, stamp, pose)
+                writer.write(joy_conn, stamp, joy)
 
     def _add_master(self, writer: Writer) -> tuple[Connection, Connection]:
         self._master = (
@@ -466,10 +474,10 @@ class BagWriter:
         if not stamps:
             return
         self._commit_before(stamps[0])
-        layout = self._pose_layout(frame_id)
+        messages = self._pose_layout(frame_id).pack(stamps, _pose_values(T))
         with uninterrupted():
-            for stamp, pose in zip(stamps, _pose_values(T), strict=True):
-                writer.write(conn, stamp, layout.pack(stamp, pose))
+            for stamp, data in zip(stamps, messages, strict=True):
+                writer.write(conn, stamp, data)
 
     def close(self) -> None:
         """Finish the bag and move it onto `path`; calling it again does nothing.
