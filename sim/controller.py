@@ -374,7 +374,8 @@ class _IkProblem:
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The QP at the configuration now, as DAQP takes it: `H` (nv, nv), `c` (nv,),
         the constraint rows `A` (m, nv) (`G`, then the equality rows) and their upper
-        bounds (m,) (`h`, then `b`)."""
+        bounds (m,) (`h`, then `b`); `A` and the bounds are this object's buffers,
+        rewritten by the next call."""
         conf, m, nv = self.configuration, self.model, self.nv
         W, e = self._W, self._e
         W[:6], e[:6], mu_frame = self.frame.compute_qp_residual(conf)
