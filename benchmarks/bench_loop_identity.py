@@ -37,7 +37,11 @@ def worker(out: Path, itcm_map: Path, scenario: Path) -> None:
     """Record the recordings and run the reach check with the tree on `sys.path`."""
     from itcm.mapfile import load_map
     from itcm.merge import BasePose, plan
-    from itcm.task import load_task_settings
+
+    try:
+        from itcm.scenario import load_task_settings
+    except ImportError:  # a reference revision from before itcm/scenario.py
+        from itcm.task import load_task_settings
     from sim.reach import reach_position
     from sim.recorder import RecordSettings, record
     from sim.scene import SceneSettings, base_pose_from_task
