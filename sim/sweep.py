@@ -18,7 +18,9 @@ the tracking error the operator sees. Three strategies:
   its limit; the level-holding controller lets the yaw give way first) the swing
   turns back toward it, so the swing keeps to the yaws the arm reaches there.
   Shards are sessions: shard j of J starts at line (j + ½)/J of pass j, its yaw
-  from the seed, so the same scenario, seed and shard count give the same recording.
+  from the seed (or, with `branch_every`, every so many shards at the low end of the
+  range: the arm's other branch), so the same scenario, seed and shard count give
+  the same recording.
 - `raster`: open loop, boustrophedon lines across the workspace width, the line
   spacing one map cell in slave metres; the yaw swings sinusoidally through its range while
   the pen moves, slow enough that every cell along a line sees every yaw bin.
@@ -74,6 +76,12 @@ class SweepSettings:
         reaction: [s] how often the operator acts on what it sees (OPERATOR-MODELS.md:
             corrections start 120–200 ms after an error is seen).
         grab: [s] clutch open at the start of a session.
+        branch_every: `edge`: every `branch_every`-th shard (0: none) starts with the
+            pen's yaw at the low end of its range, swinging up, so the approach from
+            the home pose brings the arm onto its right-hand branch (shoulder
+            `arm_1` ≈ 2.1 rad), which reaches the yaws −125°…−5° that the other
+            branch misses near the body on the right; the other shards start at a
+            seeded yaw, as without it. A session stays on the branch it starts on.
     """
 
     strategy: Literal["edge", "raster", "random"] = "edge"
@@ -89,6 +97,7 @@ class SweepSettings:
     settle: float = 0.6
     reaction: float = 0.2
     grab: float = 0.5
+    branch_every: int = 0
 
     def __post_init__(self) -> None:
         positive = (self.line_spacing, self.speed, self.yaw_period, self.yaw_rate)
@@ -100,6 +109,8 @@ class SweepSettings:
             raise InvalidSetting(f"sweep yaw_span must be in (0, 1], got {self.yaw_span}")
         if self.seed < 0:
             raise InvalidSetting(f"sweep seed must be ≥ 0, got {self.seed}")
+        if self.branch_every < 0:
+            raise InvalidSetting(f"sweep branch_every must be ≥ 0, got {self.branch_every}")
 
 
 class Sweep:
@@ -265,6 +276,8 @@ class EdgeOperator(Session):
         self._x_to = self._x
         self._yaw = float(rng.uniform(self._yaw_lo, self._yaw_hi))
         self._dir_yaw = float(rng.choice([-1.0, 1.0]))
+        if s.branch_every and index % s.branch_every == 0:
+            self._yaw, self._dir_yaw = self._yaw_lo, 1.0
         self._dir_y, self._dir_x = 1.0, 1.0
         self._ends = 0
         self._judge_at: float | None = None

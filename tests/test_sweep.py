@@ -128,6 +128,45 @@ def test_edge_sessions_are_seeded_and_shards_start_on_their_own_lines():
     assert a.pen(t + 100.2, 0.0).rpy[0, 2] != other.pen(t + 100, 0.0).rpy[0, 2]
 
 
+def test_every_branch_shard_starts_at_the_low_yaw_and_the_others_as_before():
+    t = np.arange(0.0, 0.2, 1e-3)
+    plain = Sweep(MASTER, SweepSettings(), 600.0)
+    branched = Sweep(MASTER, SweepSettings(branch_every=4), 600.0)
+    lo = MASTER.yaw_limits[0] * 0.98
+    for j in range(8):
+        a, b = plain.session(0.0, j, 8).pen(t, 0.0), branched.session(0.0, j, 8).pen(t, 0.0)
+        np.testing.assert_array_equal(a.position, b.position)
+        if j % 4:
+            np.testing.assert_array_equal(a.rpy, b.rpy)
+        else:
+            assert b.rpy[0, 2] == pytest.approx(lo)
+            assert np.all(np.diff(b.rpy[:, 2]) > 0)  # swinging up from the low end
+            assert abs(a.rpy[0, 2] - lo) > 0.1
+
+
+def test_the_low_start_yaw_brings_the_arm_onto_its_other_branch():
+    """The thesis' controller run from the home pose toward a shard's first goal: a
+    low start yaw turns the shoulder to the right-hand branch (arm_1 past 1.5 rad),
+    a start at 0 keeps it on the usual one."""
+    from sim.commands.record import record_settings
+    from sim.controller import WholeBodyController
+    from sim.scene import SceneSettings
+
+    settings = record_settings("scenarios/workspace_sweep.toml")
+    device = MasterDevice(settings.master)
+    controller = WholeBodyController(settings.controller)
+    arm_1, errors = [], []
+    for yaw in (settings.master.yaw_limits[0] * 0.98, 0.0):
+        goal = device.goal(np.zeros((1, 3)), np.array([[0.0, 0.0, yaw]]))[0]
+        controller.reset(settings.lift, np.array(SceneSettings().arm_home))
+        for _ in range(round(settings.approach * settings.controller.rate_hz)):
+            controller.step(goal)
+        arm_1.append(controller.q_arm[0])
+        errors.append(controller.error(goal))
+    assert arm_1[0] > 1.5 > arm_1[1], arm_1
+    assert errors[0].position < 0.005 and errors[0].orientation < np.radians(1.0)
+
+
 def test_edge_sweep_has_no_open_loop_schedule():
     with pytest.raises(InvalidSetting, match="session"):
         Sweep(MASTER, SweepSettings(), 10.0).pen(np.zeros(3))
@@ -201,6 +240,8 @@ def test_sweep_settings_are_checked():
         SweepSettings(feel_yaw=-0.1)
     with pytest.raises(InvalidSetting):
         SweepSettings(grab=-1.0)
+    with pytest.raises(InvalidSetting):
+        SweepSettings(branch_every=-1)
     with pytest.raises(InvalidSetting):
         Sweep(MASTER, SweepSettings(), 0.0)
 
