@@ -18,8 +18,9 @@ thesis' 53 min 17 s of `scenarios/workspace_sweep.toml`), or reads one given wit
    |Δψ| ≤ π/16, i.e. a map cell centred there would hold it. The stricter share on
    the 2.5 cm grid itself (± 1.25 cm) is printed beside it.
 
-Samples past a joint limit (which `itcm build` refuses) are counted and left out.
-Exits non-zero when a target is missed. Run:
+Samples past a joint limit by over 1 mrad are counted and left out; the deepest is
+printed, and a recording `itcm build` would refuse (past its `limit_tolerance`) is a
+missed target. Exits non-zero when a target is missed. Run:
 `.venv/bin/python benchmarks/bench_fidelity.py [--thesis] [--bags DIR] [--skip-reach]`.
 """
 
@@ -37,10 +38,11 @@ import numpy as np
 from reach import ReachSettings, grasp_yaws, load_region, reachable_region
 from scipy.spatial import cKDTree
 
+from itcm.build_settings import BuildSettings
 from itcm.builder import build_map
 from itcm.grid import rpy_from_matrix
 from itcm.recording import load_recording
-from itcm.robot import TCP_FRAME, TiagoKinematics
+from itcm.robot import ARM_JOINTS, TCP_FRAME, TiagoKinematics
 from sim.commands.record import record_settings
 from sim.recorder import record
 from sim.scene import SceneSettings
@@ -124,8 +126,10 @@ def main() -> int:
             print(f"recorded {settings.minutes:.2f} min in {settings.shards} shards: {wall:.0f} s")
         rec = load_recording([bags])
     q = rec.arm()
+    beyond = np.maximum(q - kin.arm_upper, kin.arm_lower - q).max(axis=0)  # (7,) [rad]
+    tolerance = BuildSettings().limit_tolerance
     outside = np.any((q < kin.arm_lower - 1e-3) | (q > kin.arm_upper + 1e-3), axis=1)
-    if outside.any():  # `itcm build` refuses them: the figures are of the others
+    if outside.any():  # the figures are of the others
         print(f"{outside.sum()} samples past a joint limit (> 1 mrad) left out")
         counts = tuple(int((~outside[rows]).sum()) for _, rows in rec.parts())
         rec = dataclasses.replace(
@@ -134,6 +138,11 @@ def main() -> int:
             stamps=rec.stamps[~outside],
             counts=counts if rec.counts else (),
         )
+    worst = int(np.argmax(beyond))
+    print(
+        f"deepest past a limit: {max(beyond[worst], 0.0):.4f} rad ({ARM_JOINTS[worst]}; "
+        f"`itcm build` refuses > {tolerance:g})"
+    )
     f = fidelity(rec, kin, height)
     print(f"{f['samples']} samples, {f['cells']} cells")
     print(f"  within {LEVEL_DEG:g}° of level:      {f['level share']:.1%}   (target ≥ 90 %)")
@@ -156,6 +165,7 @@ def main() -> int:
         level = int(np.sum((m.cells[:, 3] == 0) & (m.cells[:, 4] == 0)))
         print(f"  {n:5.1f}  {level:6d}")
     missed = [
+        beyond.max() > tolerance,
         f["level share"] < TARGETS["level share"],
         max(f["roll offset"], f["pitch offset"]) > TARGETS["roll/pitch offset"],
         f["height std"] > TARGETS["height std"],
