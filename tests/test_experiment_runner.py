@@ -20,6 +20,7 @@ from sim.experiment.runner import run_experiment
 from sim.experiment.trials import Setup, run_block
 from sim.laser import LaserSettings
 from tests.experiment_setup import ring_map_file, tiny_scenario
+from tests.test_experiment_records import strict_loads
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +46,10 @@ def test_interrupted_and_resumed_gives_the_same_trials_as_uninterrupted(tiny, tm
     moved = [r.cst for r in whole.rows if r.cst == r.cst]  # the pen moved (not NaN)
     assert len(moved) >= 2 and len(set(moved)) == len(moved)  # the trials differ
     assert all(0 < r.pose_error_m < 0.05 for r in whole.rows)
+    files = [tmp_path / "a" / "experiment.json", *(tmp_path / "a").glob("trials/*/trial.json")]
+    assert len(files) == 7 and all(strict_loads(f.read_text()) for f in files)
+    expert = strict_loads(files[0].read_text())["conditions"][0]
+    assert expert["name"] == "Expert" and expert["score"] is None  # no map score: null
     setup = _setup(tiny, tmp_path / "b")
     first = run_experiment(setup, {}, progress=False, only=blocks(setup.protocol)[:2])
     assert len(first.rows) == 2 and first.table_error

@@ -2,18 +2,20 @@
 
 The trial runs again from its trial.json (scenario as run, reached pose,
 participant, repetition, seed) into a temporary bag; its metrics are printed as
-JSON beside the logged ones, with whether they are identical. Nothing in the
+strict JSON (null for a missing number) beside the logged ones, with whether they are identical. Nothing in the
 trial's folder is changed.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import tempfile
 from pathlib import Path
 
 from itcm.errors import InvalidRecording
+from sim.experiment.records import to_json, trial_row
 from sim.experiment.trials import replay_inputs, score_trial
 from sim.operator.trial import run_trial
 
@@ -25,7 +27,7 @@ def replay(folder: Path) -> tuple[dict, dict]:
     path = folder / "trial.json"
     try:
         record = json.loads(path.read_text())
-        logged = record["row"]
+        logged = dataclasses.asdict(trial_row(record))
         scenario, pose, participant, n, seed = replay_inputs(record)
     except (OSError, ValueError, KeyError, TypeError) as err:
         raise InvalidRecording(f"{path}: not an experiment trial ({err})") from err
@@ -42,14 +44,14 @@ def _replay(args: argparse.Namespace) -> int:
         logged[k] == again[k] or (logged[k] != logged[k] and again[k] != again[k]) for k in COMPARED
     )
     print(
-        json.dumps(
+        to_json(
             {
                 "replayed": again,
                 "logged": {k: logged[k] for k in again if k in logged},
                 "identical": same,
-            },
-            indent=1,
-        )
+            }
+        ),
+        end="",
     )
     return 0 if same else 1
 

@@ -1,6 +1,6 @@
 """Run the experiment into a folder, resumably, and write what is written from it.
 
-DIR/experiment.json: the settings (scenario as run, protocol, laser, conditions,
+DIR/experiment.json (strict JSON: null for a missing number, `records`): the settings (scenario as run, protocol, laser, conditions,
 ablation); a rerun into DIR with the same settings resumes (finished trials are
 loaded, not run again), other settings are refused unless `overwrite` (which
 removes the earlier trials). DIR/trials/ID/: one folder per trial (`trials`).
@@ -32,6 +32,7 @@ from itcm.errors import InvalidSetting, ItcmError
 from itcm.executor import execute
 from itcm.report import TrialRow, read_trials, write_report, write_trials
 from sim.experiment.protocol import Block, blocks
+from sim.experiment.records import strict, to_json, trial_row
 from sim.experiment.trials import Setup, run_block
 
 SETTINGS_FILE = "experiment.json"
@@ -63,12 +64,13 @@ def settings_record(setup: Setup, extra: dict[str, Any]) -> dict[str, Any]:
         "conditions": [dataclasses.asdict(c) for c in setup.conditions],
         **extra,
     }
-    return json.loads(json.dumps(data))
+    return json.loads(json.dumps(strict(data)))
 
 
 def _canonical(value: Any) -> str:
-    """JSON text of `value` with sorted keys (NaN compares equal to NaN as text)."""
-    return json.dumps(value, sort_keys=True)
+    """JSON text of `value` with sorted keys, NaN as null (an experiment.json written
+    before null replaced NaN compares equal)."""
+    return json.dumps(strict(value), sort_keys=True)
 
 
 def _experiment_folder(path: Path) -> str | None:
@@ -111,11 +113,7 @@ def prepare(out: Path, settings: dict[str, Any], overwrite: bool) -> None:
                 shutil.rmtree(out / earlier_output, ignore_errors=True)
     out.mkdir(parents=True, exist_ok=True)
     with atomic_path(marker, ".json") as tmp:
-        tmp.write_text(json.dumps(settings, indent=1) + "\n")
-
-
-def _row(record: dict[str, Any]) -> TrialRow:
-    return TrialRow(**record["row"])
+        tmp.write_text(to_json(settings))
 
 
 def run_experiment(
@@ -169,7 +167,7 @@ def _run(
     records.sort(
         key=lambda r: (r["row"]["participant"], r["row"]["order"], r["experiment"]["index"])
     )
-    rows = [_row(r) for r in records]
+    rows = [trial_row(r) for r in records]
     csv_path = out / "trials.csv"
     if csv_path.exists():
         read_trials(csv_path)  # refuses to replace what is not a trials table

@@ -5,7 +5,8 @@ what the experiment adds: `experiment` (participant, condition, order, index,
 practice, the operator's repetition number, the seed, the condition's and the
 reached pose, the pose error), `row` (its `itcm.report.TrialRow`) and `replay`
 (the trial scenario as run, so `itcm replay` needs nothing else). trial.json is
-written last and atomically: a folder without it is an unfinished trial.
+strict JSON (null for a missing number, `sim.experiment.records`), written last
+and atomically: a folder without it is an unfinished trial.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from itcm.taskmap import BasePose
 from sim.experiment.conditions import Condition
 from sim.experiment.positioning import place_robot
 from sim.experiment.protocol import Block, ProtocolSettings, laser_rng
+from sim.experiment.records import nan_if_none, strict, to_json
 from sim.laser import LaserSettings
 from sim.operator.trial import TrialScenario, run_trial
 from sim.scene import SceneSettings
@@ -94,7 +96,7 @@ def run_one(setup: Setup, block: Block, j: int) -> dict[str, Any]:
     folder = setup.out / "trials" / block.trial_id(j)
     done = folder / "trial.json"
     if done.is_file():
-        return json.loads(done.read_text())
+        return strict(json.loads(done.read_text()))
     if folder.exists():
         shutil.rmtree(folder)  # an unfinished trial of an earlier run: its bag is partial
     folder.mkdir(parents=True)
@@ -134,8 +136,9 @@ def run_one(setup: Setup, block: Block, j: int) -> dict[str, Any]:
     }
     record["row"] = dataclasses.asdict(row)
     record["replay"] = {"scenario": dataclasses.asdict(setup.scenario)}
+    record = strict(record)
     with atomic_path(done, ".json") as tmp:
-        tmp.write_text(json.dumps(record, indent=1, allow_nan=True) + "\n")
+        tmp.write_text(to_json(record))
     return record
 
 
@@ -160,5 +163,5 @@ def replay_inputs(record: dict[str, Any]) -> tuple[TrialScenario, BasePose, int,
     """(scenario, reached pose, participant, repetition n, seed) of a logged trial."""
     e = record["experiment"]
     scenario = from_dict(TrialScenario, record["replay"]["scenario"], "trial.json: replay.scenario")
-    pose = BasePose(**e["reached_pose"])
+    pose = BasePose(**{**e["reached_pose"], "score": nan_if_none(e["reached_pose"]["score"])})
     return scenario, pose, int(e["participant"]), int(e["repetition"]), int(e["seed"])
