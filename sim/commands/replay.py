@@ -2,8 +2,8 @@
 
 The trial runs again from its trial.json (scenario as run, reached pose,
 participant, repetition, seed) into a temporary bag; its metrics are printed as
-strict JSON (null for a missing number) beside the logged ones, with whether they are identical. Nothing in the
-trial's folder is changed.
+strict JSON (null for a missing number) beside the logged ones, with whether they
+are identical. Nothing in the trial's folder is changed.
 """
 
 from __future__ import annotations

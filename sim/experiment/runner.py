@@ -1,9 +1,10 @@
 """Run the experiment into a folder, resumably, and write what is written from it.
 
-DIR/experiment.json (strict JSON: null for a missing number, `records`): the settings (scenario as run, protocol, laser, conditions,
-ablation); a rerun into DIR with the same settings resumes (finished trials are
-loaded, not run again), other settings are refused unless `overwrite` (which
-removes the earlier trials). DIR/trials/ID/: one folder per trial (`trials`).
+DIR/experiment.json (strict JSON: null for a missing number, `records`): the
+settings (scenario as run, protocol, laser, conditions, ablation); a rerun into
+DIR with the same settings resumes (finished trials are loaded, not run again),
+other settings are refused unless `overwrite` (which removes the earlier
+trials). DIR/trials/ID/: one folder per trial (`trials`).
 DIR/trials.csv (`itcm.report.write_trials`), DIR/table.md, table.csv and the
 figures (`itcm.report.write_report`), DIR/poses.png and DIR/films/ (`films`).
 
