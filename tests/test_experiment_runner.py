@@ -17,7 +17,7 @@ from sim.commands.trial import trial_scenario
 from sim.experiment.conditions import pipeline_conditions
 from sim.experiment.protocol import ProtocolSettings, blocks
 from sim.experiment.runner import run_experiment
-from sim.experiment.trials import Setup, run_block
+from sim.experiment.trials import LoadedScene, Setup, run_block, run_one
 from sim.laser import LaserSettings
 from tests.experiment_setup import ring_map_file, tiny_scenario
 from tests.test_experiment_records import strict_loads
@@ -130,3 +130,25 @@ def test_the_command_writes_the_trials_and_the_poses(tiny, tmp_path, capsys):
     assert "6 trials" in capsys.readouterr().out
     assert (tmp_path / "e" / "poses.png").read_bytes()[:4] == b"\x89PNG"
     assert main([*args[:-2], "--seed", "6"]) == 2  # other settings, no --overwrite
+
+
+def _files(folder):
+    return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_a_trial_in_a_used_scene_gives_the_bytes_of_one_in_a_fresh_scene(tiny, tmp_path):
+    first, second = blocks(_setup(tiny, tmp_path).protocol)[:2]  # Expert, then ITCM-high
+    alone = _setup(tiny, tmp_path / "alone")
+    run_one(alone, second, 0)  # a scene of its own
+    used = _setup(tiny, tmp_path / "used")
+    scene = LoadedScene(used.scenario)
+    try:
+        run_one(used, first, 0, scene)  # from the other condition's pose, moved the arm
+        run_one(used, second, 0, scene)
+    finally:
+        scene.close()
+    trial = second.trial_id(0)
+    a, b = (tmp_path / x / "trials" / trial for x in ("alone", "used"))
+    assert (a / "trial.json").is_file() and (a / "bag").is_dir()
+    assert _files(a) == _files(b)
+    assert _files(a) != _files(tmp_path / "used" / "trials" / first.trial_id(0))

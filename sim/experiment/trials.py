@@ -32,7 +32,8 @@ from sim.experiment.positioning import place_robot
 from sim.experiment.protocol import Block, ProtocolSettings, laser_rng
 from sim.experiment.records import nan_if_none, strict, to_json
 from sim.laser import LaserSettings
-from sim.operator.trial import TrialScenario, run_trial
+from sim.operator.trial import TrialScenario, resolve_pose, run_trial
+from sim.physics import Physics
 from sim.scene import SceneSettings
 
 PLACE_HEIGHT = 0.45
@@ -87,8 +88,34 @@ def score_trial(record: dict[str, Any], bag: Path, scene: SceneSettings, pose: B
     return {"success": failure == "", "failure": failure, **m}
 
 
-def run_one(setup: Setup, block: Block, j: int) -> dict[str, Any]:
+class LoadedScene:
+    """The scene the trials of one block run in, loaded at the first trial that runs
+    and kept with its renderers (loading costs ~0.1 s, a renderer's GL context with
+    the meshes and shadow map ~0.8 s of software GL: a fifth of a short trial); each
+    trial resets it to its own pose (`run_trial`'s `physics`), so a trial gives the
+    same bytes whatever ran before it."""
+
+    def __init__(self, scenario: TrialScenario) -> None:
+        self.scenario = scenario
+        self.physics: Physics | None = None
+
+    def at(self, pose: BasePose) -> Physics:
+        """The loaded scene (built for `pose` if not loaded yet)."""
+        if self.physics is None:
+            self.physics = Physics(resolve_pose(pose, self.scenario))
+        return self.physics
+
+    def close(self) -> None:
+        if self.physics is not None:
+            self.physics.close()
+            self.physics = None
+
+
+def run_one(setup: Setup, block: Block, j: int, scene: LoadedScene | None = None) -> dict[str, Any]:
     """Run trial j of `block` (or load it if its folder holds a finished trial).
+
+    Args:
+        scene: the block's loaded scene to run in (default: a new one for this trial).
 
     Returns:
         The trial's record (trial.json's content).
@@ -106,7 +133,21 @@ def run_one(setup: Setup, block: Block, j: int) -> dict[str, Any]:
     placed = place_robot(
         condition, setup.scenario.scene, setup.laser, laser_rng(p.seed, block.participant, n)
     )
-    record = run_trial(setup.scenario, placed.pose, block.participant, n, p.seed, folder / "bag")
+    own = scene is None
+    scene = scene or LoadedScene(setup.scenario)
+    try:
+        record = run_trial(
+            setup.scenario,
+            placed.pose,
+            block.participant,
+            n,
+            p.seed,
+            folder / "bag",
+            physics=scene.at(placed.pose),
+        )
+    finally:
+        if own:
+            scene.close()
     practice = j < p.practice
     fields = score_trial(record, folder / "bag", setup.scenario.scene, placed.pose)
     row = TrialRow(
@@ -144,18 +185,22 @@ def run_one(setup: Setup, block: Block, j: int) -> dict[str, Any]:
 
 def run_block(setup: Setup, block: Block) -> list[dict[str, Any]]:
     """All trials of one block in order: the practice ones, then recorded ones until
-    `repetitions` succeeded or `max_failures` failed."""
+    `repetitions` succeeded or `max_failures` failed, in one `LoadedScene`."""
     p = setup.protocol
     records, successes, failures, j = [], 0, 0, 0
-    while successes < p.repetitions and failures <= p.max_failures:
-        record = run_one(setup, block, j)
-        records.append(record)
-        if j >= p.practice:
-            if record["row"]["success"]:
-                successes += 1
-            else:
-                failures += 1
-        j += 1
+    scene = LoadedScene(setup.scenario)
+    try:
+        while successes < p.repetitions and failures <= p.max_failures:
+            record = run_one(setup, block, j, scene)
+            records.append(record)
+            if j >= p.practice:
+                if record["row"]["success"]:
+                    successes += 1
+                else:
+                    failures += 1
+            j += 1
+    finally:
+        scene.close()
     return records
 
 

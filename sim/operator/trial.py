@@ -212,6 +212,7 @@ def run_trial(
     video: Path | None = None,
     overview: Path | None = None,
     watchers: Sequence[Any] = (),
+    physics: Physics | None = None,
 ) -> dict[str, Any]:
     """Run one trial from base pose `pose` (world = task frame, with its lift).
 
@@ -222,6 +223,9 @@ def run_trial(
             camera as MP4 there; overview: a PNG of the scene at the trial's end.
         watchers: further sinks (`sim.teleop.Sink`) that see every control period
             (diagnosis: `loop.operator` is the `HumanOperator`).
+        physics: a loaded scene to run in (reset to `pose` here, left open), built
+            from `resolve_pose` of this scenario with any pose: a trial's bytes are
+            those of a fresh scene's; default a new scene, closed at the end.
 
     Returns:
         The trial's record (JSON-ready): success, failure, tct [s], the cup's final
@@ -229,7 +233,14 @@ def run_trial(
         counts, the pose and the simulated time [s] (no wall time: the same seed
         gives the same record).
     """
-    physics = Physics(resolve_pose(pose, scenario))
+    scene = resolve_pose(pose, scenario)
+    own = physics is None
+    if physics is None:
+        physics = Physics(scene)
+    else:
+        physics.reset(scene.base_pose, scene.lift)
+        if physics.settings != scene:
+            raise InvalidSetting(f"the loaded scene is not this trial's: {physics.settings}")
     s = scenario.scene
     table_z = s.table.height
     mid = np.array(
@@ -275,7 +286,8 @@ def run_trial(
         cup_world = physics.cup_pose()[:2, 3]
         if overview is not None:
             write_png(overview, physics.render(overview_camera(physics), 960, 720))
-    physics.close()
+    if own:
+        physics.close()
     out = operator.outcome
     failure = failure or out.gave_up
     place_xy = np.asarray(s.place_xy)
