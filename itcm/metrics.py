@@ -37,7 +37,7 @@ from rosbags.typesys import Stores, get_typestore
 from scipy import signal
 from scipy.spatial.transform import Rotation
 
-from itcm.bags import MASTER_BUTTONS_TOPIC, MASTER_POSE_TOPIC
+from itcm.bags import MASTER_BUTTONS_TOPIC, MASTER_POSE_TOPIC, POSE_TYPE
 from itcm.errors import InvalidRecording, InvalidSetting
 from itcm.recording import load_recording
 from itcm.robot import TCP_FRAME, TiagoKinematics
@@ -164,10 +164,6 @@ def read_master(path: str | Path) -> MasterSignals:
     if not path.exists():
         raise InvalidRecording(f"{path}: bag not found")
     store = get_typestore(Stores.ROS1_NOETIC if path.suffix == ".bag" else Stores.ROS2_HUMBLE)
-    poses: list[list[float]] = []
-    pose_ns: list[int] = []
-    buttons: list[list[int]] = []
-    button_ns: list[int] = []
     try:
         with AnyReader([path], default_typestore=store) as reader:
             conns = {c.topic: c for c in reader.connections}
@@ -176,35 +172,34 @@ def read_master(path: str | Path) -> MasterSignals:
                 raise InvalidRecording(
                     f"{path}: no topic {missing}; the bag has {sorted(reader.topics)}"
                 )
+            raw: dict[str, tuple[list[int], list[bytes]]] = {t: ([], []) for t in conns}
             wanted = [conns[MASTER_POSE_TOPIC], conns[MASTER_BUTTONS_TOPIC]]
-            for conn, log_ns, raw in reader.messages(connections=wanted):
-                msg = reader.deserialize(raw, conn.msgtype)
-                stamp = msg.header.stamp.sec * _NS_PER_S + msg.header.stamp.nanosec or log_ns
-                if conn.topic == MASTER_POSE_TOPIC:
-                    p, q = msg.pose.position, msg.pose.orientation
-                    poses.append([p.x, p.y, p.z, q.x, q.y, q.z, q.w])
-                    pose_ns.append(stamp)
-                else:
-                    b = list(msg.buttons)
-                    if len(b) < 2:
-                        raise InvalidRecording(
-                            f"{path}: {MASTER_BUTTONS_TOPIC} at stamp {stamp} ns has "
-                            f"{len(b)} buttons, needs [coupled, gripper]"
-                        )
-                    buttons.append(b[:2])
-                    button_ns.append(stamp)
+            for conn, log_ns, message in reader.messages(connections=wanted):
+                raw[conn.topic][0].append(log_ns)
+                raw[conn.topic][1].append(message)
+            try:
+                pose_ns, poses = _decode(reader, conns[MASTER_POSE_TOPIC], *raw[MASTER_POSE_TOPIC])
+                button_ns, buttons = _decode(
+                    reader, conns[MASTER_BUTTONS_TOPIC], *raw[MASTER_BUTTONS_TOPIC]
+                )
+            except InvalidRecording as err:
+                raise InvalidRecording(f"{path}: {err}") from err
     except InvalidRecording:
         raise
     except (AnyReaderError, ReaderError, SerdeError, struct.error, OSError, ValueError) as err:
         raise InvalidRecording(f"{path}: not a readable bag: {type(err).__name__}: {err}") from err
-    if len(pose_ns) < _MIN_SAMPLES or not button_ns:
+    if button_ns.size and buttons.shape[1] < 2:
+        raise InvalidRecording(
+            f"{path}: {MASTER_BUTTONS_TOPIC} at stamp {button_ns[0]} ns has "
+            f"{buttons.shape[1]} buttons, needs [coupled, gripper]"
+        )
+    if len(pose_ns) < _MIN_SAMPLES or not button_ns.size:
         raise InvalidRecording(
             f"{path}: {len(pose_ns)} master poses and {len(button_ns)} button messages; "
             f"the metrics need at least {_MIN_SAMPLES} and 1"
         )
-    stamps = np.array(pose_ns, dtype=np.int64)
-    order = np.argsort(stamps, kind="stable")
-    stamps, data = stamps[order], np.array(poses)[order]
+    order = np.argsort(pose_ns, kind="stable")
+    stamps, data = pose_ns[order], poses[order]
     if (np.diff(stamps) <= 0).any():
         k = int(np.flatnonzero(np.diff(stamps) <= 0)[0])
         raise InvalidRecording(f"{path}: two master poses share the stamp {stamps[k]} ns")
@@ -215,9 +210,8 @@ def read_master(path: str | Path) -> MasterSignals:
             f"{path}: the master pose at stamp {stamps[bad[0]]} ns is not a finite pose "
             f"with a unit quaternion: {data[bad[0]].tolist()}"
         )
-    b_ns = np.array(button_ns, dtype=np.int64)
-    b_order = np.argsort(b_ns, kind="stable")
-    b_ns, b = b_ns[b_order], np.array(buttons, dtype=bool)[b_order]
+    b_order = np.argsort(button_ns, kind="stable")
+    b_ns, b = button_ns[b_order], buttons[b_order, :2].astype(bool)
     idx = np.clip(np.searchsorted(b_ns, stamps, side="right") - 1, 0, None)
     rpy = np.unwrap(Rotation.from_quat(data[:, 3:]).as_euler("xyz"), axis=0)
     t0 = int(stamps[0])
@@ -229,6 +223,69 @@ def read_master(path: str | Path) -> MasterSignals:
         gripper=b[idx, 1],
         t0_ns=t0,
     )
+
+
+def _values(msg: Any) -> list[float]:
+    """A message's numbers `read_master` keeps: a pose's x y z, qx qy qz qw; a Joy's
+    buttons."""
+    if hasattr(msg, "pose"):
+        p, q = msg.pose.position, msg.pose.orientation
+        return [p.x, p.y, p.z, q.x, q.y, q.z, q.w]
+    return [float(b) for b in msg.buttons]
+
+
+def _decode(
+    reader: AnyReader, conn: Any, log_ns: list[int], raws: list[bytes]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Stamps (N,) [ns] (the log time where a header stamp is 0) and values (N, K) of
+    one topic's serialised messages (`_values`; a Joy's K its button count).
+
+    rosbags deserialises one message at a time in Python (about 40 µs each: a 1 kHz
+    master stream of a 40-s trial took longer to read than a fifth of the trial took
+    to simulate). In ROS 2 CDR the numbers kept are the message's tail (a PoseStamped
+    ends in its 7 float64, a Joy in its int32 buttons), so when every message has the
+    first one's length and the same bytes but for the stamp (bytes 4–12) and that
+    tail (the same frame id, counts and axes), they are one numpy view, checked
+    against rosbags' reading of the first. Any other topic (ROS 1, messages of other
+    layouts) is deserialised message by message.
+    """
+    times = np.array(log_ns, dtype=np.int64)
+    if not raws:
+        return times, np.zeros((0, 7 if conn.msgtype == POSE_TYPE else 2))
+    first = reader.deserialize(raws[0], conn.msgtype)
+    kept = np.array(_values(first))
+    tail = 8 * kept.size if conn.msgtype == POSE_TYPE else 4 * kept.size
+    length = len(raws[0])
+    cdr = raws[0][:1] == b"\x00" and raws[0][1:2] in (b"\x00", b"\x01") and tail <= length - 12
+    data = np.zeros((0, length), np.uint8)
+    if cdr and all(len(r) == length for r in raws):
+        data = np.frombuffer(b"".join(raws), np.uint8).reshape(-1, length)
+        same = (data[:, :4] == data[0, :4]).all() and (
+            data[:, 12 : length - tail] == data[0, 12 : length - tail]
+        ).all()
+        if not same:
+            data = data[:0]
+    if not len(data):
+        msgs = [first, *(reader.deserialize(r, conn.msgtype) for r in raws[1:])]
+        head = np.array([m.header.stamp.sec * _NS_PER_S + m.header.stamp.nanosec for m in msgs])
+        values = [_values(m) for m in msgs]
+        short = [i for i, v in enumerate(values) if len(v) < 2]
+        if short:
+            raise InvalidRecording(
+                f"{conn.topic} at stamp {head[short[0]] or times[short[0]]} ns has "
+                f"{len(values[short[0]])} buttons, needs [coupled, gripper]"
+            )
+        width = 7 if conn.msgtype == POSE_TYPE else 2
+        return np.where(head != 0, head, times), np.array([v[:width] for v in values], float)
+    order = "<" if raws[0][1] == 1 else ">"
+    stamp = data[:, 4:12].copy()
+    sec = stamp[:, :4].view(order + "i4")[:, 0].astype(np.int64)
+    head = sec * _NS_PER_S + stamp[:, 4:].view(order + "u4")[:, 0].astype(np.int64)
+    kind = order + ("f8" if conn.msgtype == POSE_TYPE else "i4")
+    values = data[:, length - tail :].copy().view(kind).astype(float)
+    if not np.array_equal(values[0], kept):
+        raise InvalidRecording(f"{conn.topic}: the messages are not the CDR rosbags reads")
+    return np.where(head != 0, head, times), values
 
 
 def filter_resample(t: np.ndarray, x: np.ndarray, settings: MetricSettings) -> np.ndarray:

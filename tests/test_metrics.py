@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import Writer
 from rosbags.typesys import Stores, get_typestore
 from scipy.spatial.transform import Rotation
@@ -216,3 +217,51 @@ def test_bad_bags_are_clear_errors(tmp_path):
     (tmp_path / "junk" / "metadata.yaml").write_text("not: a bag")
     with pytest.raises(InvalidRecording, match="not a readable bag"):
         read_master(tmp_path / "junk")
+
+
+@pytest.mark.parametrize("odd_frame", [None, 57])
+def test_the_master_topics_read_in_bulk_equal_rosbags_message_by_message(tmp_path, odd_frame):
+    """read_master's numpy view of the CDR bytes against rosbags' own deserialisation of
+    every message; a message of another layout (a longer frame id) is read one by one."""
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    types = store.types
+    rng = np.random.default_rng(3)
+    n = 200
+    xyz, quat = rng.normal(size=(n, 3)), Rotation.random(n, random_state=4).as_quat()
+    pressed = rng.integers(0, 2, (n, 2)).astype(np.int32)
+    with Writer(tmp_path / "b", version=Writer.VERSION_LATEST) as w:
+        pose_c = w.add_connection("/master/pose", "geometry_msgs/msg/PoseStamped", typestore=store)
+        joy_c = w.add_connection("/master/buttons", "sensor_msgs/msg/Joy", typestore=store)
+        for k in range(n):
+            ns = T0_NS + k * 1_000_000
+            frame = "a_longer_frame_id" if k == odd_frame else "master_base"
+            stamp = types["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
+            head = types["std_msgs/msg/Header"](stamp=stamp, frame_id=frame)
+            pose = types["geometry_msgs/msg/PoseStamped"](
+                header=head,
+                pose=types["geometry_msgs/msg/Pose"](
+                    position=types["geometry_msgs/msg/Point"](*xyz[k]),
+                    orientation=types["geometry_msgs/msg/Quaternion"](*quat[k]),
+                ),
+            )
+            joy = types["sensor_msgs/msg/Joy"](
+                header=head, axes=np.zeros(0, np.float32), buttons=pressed[k]
+            )
+            w.write(pose_c, ns, store.serialize_cdr(pose, "geometry_msgs/msg/PoseStamped"))
+            w.write(joy_c, ns, store.serialize_cdr(joy, "sensor_msgs/msg/Joy"))
+    with AnyReader([tmp_path / "b"], default_typestore=store) as reader:
+        msgs = [(c.topic, reader.deserialize(raw, c.msgtype)) for c, _, raw in reader.messages()]
+    poses = [m.pose for topic, m in msgs if topic == "/master/pose"]
+    joys = [m.buttons for topic, m in msgs if topic == "/master/buttons"]
+    m = read_master(tmp_path / "b")
+    want_xyz = np.array([[p.position.x, p.position.y, p.position.z] for p in poses])
+    want_q = np.array(
+        [[p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w] for p in poses]
+    )
+    np.testing.assert_array_equal(m.position, want_xyz)
+    np.testing.assert_array_equal(m.position, xyz)
+    np.testing.assert_array_equal(
+        m.rpy, np.unwrap(Rotation.from_quat(want_q).as_euler("xyz"), axis=0)
+    )
+    np.testing.assert_array_equal(np.column_stack([m.coupled, m.gripper]), np.array(joys, bool))
+    np.testing.assert_array_equal(m.t, np.arange(n) / 1000)
