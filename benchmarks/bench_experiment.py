@@ -23,7 +23,8 @@ from itcm.cli import main
 TARGET_S = 600.0  # issue 10's Bench: ≤ 10 min on 2 cores
 
 
-def _map(folder: Path) -> Path:
+def make_map(folder: Path) -> Path:
+    """A map as the tests make one: a 6-minute recording and `itcm build` of it."""
     rec, built = folder / "rec", folder / "map.itcm.npz"
     assert main(["record", "--minutes", "6", "--shards", "2", "--out", str(rec)]) == 0
     assert main(["build", str(rec), "--out", str(built)]) == 0
@@ -40,7 +41,7 @@ def run() -> int:
     p.add_argument("--reps", default="7")
     args = p.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        map_path = args.map or str(_map(Path(tmp)))
+        map_path = args.map or str(make_map(Path(tmp)))
         out = Path(args.out or Path(tmp) / "experiment")
         wall = time.perf_counter()
         code = main(

@@ -1,0 +1,70 @@
+"""The ablation table (`itcm experiment --ablations`: the full operator model, then
+frame mismatch, perception error and the pen's workspace edge off one at a time) at
+a size given by flags: the table as measured and the wall time.
+
+Default 6 participants × 3 conditions × (2 practice + 3 recorded) per variant,
+failures retried: four experiments. Without `--map` a map is made first as
+`bench_experiment.py` makes one (its time is not counted).
+
+Run: `.venv/bin/python benchmarks/bench_ablations.py [--map MAP] [--out DIR]
+[--workers 2] [--participants 6] [--reps 3] [--practice 2]`.
+Exits non-zero when the run fails (there is no time target).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from bench_experiment import make_map
+
+from itcm.cli import main
+
+
+def run() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--map", help="ITCM to plan the conditions on (default: record and build)")
+    p.add_argument("--out", help="folder of the four experiments (default: a temporary one)")
+    p.add_argument("--workers", default="2")
+    p.add_argument("--participants", default="6")
+    p.add_argument("--practice", default="2")
+    p.add_argument("--reps", default="3")
+    args = p.parse_args()
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    with tempfile.TemporaryDirectory() as tmp:
+        map_path = args.map or str(make_map(Path(tmp)))
+        out = Path(args.out or Path(tmp) / "ablations")
+        wall = time.perf_counter()
+        code = main(
+            [
+                "experiment",
+                "--map",
+                map_path,
+                "--out",
+                str(out),
+                "--ablations",
+                "--workers",
+                args.workers,
+                "--participants",
+                args.participants,
+                "--practice",
+                args.practice,
+                "--reps",
+                args.reps,
+                "--quiet",
+            ]
+        )
+        wall = time.perf_counter() - wall
+        if code != 0:
+            return code
+        print((out / "ablations.md").read_text())
+    print(f"wall {wall:.0f} s with {args.workers} workers")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run())
