@@ -1,15 +1,19 @@
-"""Ablations: which part each switches off, and their table."""
+"""Ablations: which part each switches off, their table, and `--ablations` end to end."""
 
 from __future__ import annotations
+
+import json
 
 import numpy as np
 import pytest
 
+from itcm.cli import main
 from itcm.errors import InvalidSetting
 from itcm.report import TrialRow, read_trials, write_trials
 from itcm.stats import CONDITIONS, analyse
-from sim.experiment.ablations import FULL, ablate, ablation_table
+from sim.experiment.ablations import ABLATIONS, FULL, TABLE_METRICS, ablate, ablation_table
 from sim.operator.trial import TrialScenario
+from tests.experiment_setup import ring_map_file, tiny_scenario
 
 
 def test_each_ablation_switches_off_its_part_only():
@@ -74,3 +78,26 @@ def test_the_ablation_table_holds_each_variants_analysis(tmp_path):
         line = next(x for x in text.splitlines() if x.startswith(f"| {name} | task completion"))
         assert f"{a.means['ITCM-low'].mean():.3g}" in line and f"{a.anova.p:.3f}" in line
     assert text.count("| full |") == text.count("| frames |") == 4
+
+
+def test_the_command_runs_every_variant_and_writes_their_table(tmp_path, capsys):
+    scenario = tiny_scenario(tmp_path)
+    args = ["experiment", str(scenario), "--map", str(ring_map_file(tmp_path))]
+    out = tmp_path / "abl"
+    flags = ["--participants", "1", "--workers", "1", "--quiet", "--seed", "3"]
+    assert main([*args, "--out", str(out), "--ablations", *flags]) == 0
+    printed = capsys.readouterr().out
+    variants = [FULL, *ABLATIONS]
+    for v in variants:
+        assert f"{out / v}: 3 trials" in printed
+        assert len(read_trials(out / v / "trials.csv")) == 3
+        settings = json.loads((out / v / "experiment.json").read_text())
+        assert settings["ablation"] == v
+        trial = json.loads(next((out / v / "trials").glob("*/trial.json")).read_text())
+        ran = trial["replay"]["scenario"]
+        assert ran["operator"]["frames"]["enabled"] == (v != "frames")
+        assert (ran["operator"]["perception"]["across_sd"] == 0) == (v == "perception")
+    table = (out / "ablations.md").read_text().splitlines()
+    assert [line.split(" | ")[0] for line in table if line.startswith("| ") and " [" in line] == [
+        f"| {v}" for v in variants for _ in TABLE_METRICS
+    ]
