@@ -17,7 +17,15 @@ from sim.commands.trial import trial_scenario
 from sim.experiment.conditions import pipeline_conditions
 from sim.experiment.protocol import ProtocolSettings, blocks
 from sim.experiment.runner import run_experiment
-from sim.experiment.trials import LoadedScene, Setup, run_block, run_one
+from sim.experiment.trials import (
+    PRACTICE,
+    RECORDED,
+    LoadedScene,
+    Setup,
+    parts,
+    run_block,
+    run_one,
+)
 from sim.laser import LaserSettings
 from tests.experiment_setup import ring_map_file, tiny_scenario
 from tests.test_experiment_records import strict_loads
@@ -152,3 +160,10 @@ def test_a_trial_in_a_used_scene_gives_the_bytes_of_one_in_a_fresh_scene(tiny, t
     assert (a / "trial.json").is_file() and (a / "bag").is_dir()
     assert _files(a) == _files(b)
     assert _files(a) != _files(tmp_path / "used" / "trials" / first.trial_id(0))
+
+
+def test_the_recorded_parts_are_queued_before_the_practice_parts():
+    todo = blocks(ProtocolSettings(participants=2))
+    jobs = parts(todo)
+    assert [j.kind for j in jobs] == [RECORDED] * 6 + [PRACTICE] * 6
+    assert [j.block for j in jobs] == todo + todo

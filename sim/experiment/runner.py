@@ -8,10 +8,11 @@ trials). DIR/trials/ID/: one folder per trial (`trials`).
 DIR/trials.csv (`itcm.report.write_trials`), DIR/table.md, table.csv and the
 figures (`itcm.report.write_report`), DIR/poses.png and DIR/films/ (`films`).
 
-Blocks (a participant's trials of one condition) are the unit of work, through
-`itcm.executor.execute` (local processes or Ray tasks); within a block the trials
-run in order, since whether a further repetition is needed depends on the outcome
-of the last.
+A block's (a participant's trials of one condition) practice trials and its recorded
+ones are the units of work (`trials.parts`: the recorded parts first), through
+`itcm.executor.execute` (local processes or Ray tasks); within a part the trials
+run in order, since whether a further recorded repetition is needed depends on the
+outcome of the last.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from itcm.executor import execute
 from itcm.report import TrialRow, read_trials, write_report, write_trials
 from sim.experiment.protocol import Block, blocks
 from sim.experiment.records import strict, to_json, trial_row
-from sim.experiment.trials import Setup, run_block
+from sim.experiment.trials import Setup, parts, run_part
 
 SETTINGS_FILE = "experiment.json"
 
@@ -161,8 +162,10 @@ def _run(
     )
     records: list[dict[str, Any]] = []
     with bar:
-        blocks_done = execute(functools.partial(run_block, setup), todo, workers, cluster=cluster)
-        for _, done in blocks_done:
+        parts_done = execute(
+            functools.partial(run_part, setup), parts(todo), workers, cluster=cluster
+        )
+        for _, done in parts_done:
             records.extend(done)
             bar.update(len(done))
     records.sort(

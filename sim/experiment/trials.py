@@ -185,25 +185,60 @@ def run_one(setup: Setup, block: Block, j: int, scene: LoadedScene | None = None
     return record
 
 
-def run_block(setup: Setup, block: Block) -> list[dict[str, Any]]:
-    """All trials of one block in order: the practice ones, then recorded ones until
-    `repetitions` succeeded or `max_failures` failed, in one `LoadedScene`."""
+PRACTICE = "practice"
+RECORDED = "recorded"
+
+
+@dataclass(frozen=True)
+class Part:
+    """A block's practice trials or its recorded ones: apart, they are independent
+    (whether a recorded trial runs depends on the recorded ones before it only, and
+    every trial's seeds on its index), so they run as separate jobs.
+
+    Attributes:
+        block: the block; kind: `PRACTICE` or `RECORDED`.
+    """
+
+    block: Block
+    kind: str
+
+
+def parts(todo: list[Block]) -> list[Part]:
+    """The jobs of `todo`: every recorded part first, then the practice parts (the
+    recorded parts' lengths depend on their failures; the practice parts, of a fixed
+    count of trials, fill the end, so no worker idles long while one runs a last long
+    part)."""
+    return [Part(b, RECORDED) for b in todo] + [Part(b, PRACTICE) for b in todo]
+
+
+def run_part(setup: Setup, part: Part) -> list[dict[str, Any]]:
+    """The trials of one part in order, in one `LoadedScene`: the practice ones; or the
+    recorded ones until `repetitions` succeeded or `max_failures` failed."""
     p = setup.protocol
-    records, successes, failures, j = [], 0, 0, 0
+    records, successes, failures = [], 0, 0
+    j = 0 if part.kind == PRACTICE else p.practice
     scene = LoadedScene(setup.scenario)
     try:
-        while successes < p.repetitions and failures <= p.max_failures:
-            record = run_one(setup, block, j, scene)
+        while (
+            j < p.practice
+            if part.kind == PRACTICE
+            else successes < p.repetitions and failures <= p.max_failures
+        ):
+            record = run_one(setup, part.block, j, scene)
             records.append(record)
-            if j >= p.practice:
-                if record["row"]["success"]:
-                    successes += 1
-                else:
-                    failures += 1
+            if part.kind == RECORDED:
+                successes += bool(record["row"]["success"])
+                failures += not record["row"]["success"]
             j += 1
     finally:
         scene.close()
     return records
+
+
+def run_block(setup: Setup, block: Block) -> list[dict[str, Any]]:
+    """All trials of one block in order: the practice ones, then recorded ones until
+    `repetitions` succeeded or `max_failures` failed (`run_part`)."""
+    return [r for kind in (PRACTICE, RECORDED) for r in run_part(setup, Part(block, kind))]
 
 
 def replay_inputs(record: dict[str, Any]) -> tuple[TrialScenario, BasePose, int, int, int]:
