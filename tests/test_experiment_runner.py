@@ -17,9 +17,18 @@ from sim.commands.trial import trial_scenario
 from sim.experiment.conditions import pipeline_conditions
 from sim.experiment.protocol import ProtocolSettings, blocks
 from sim.experiment.runner import run_experiment
-from sim.experiment.trials import Setup, run_block
+from sim.experiment.trials import (
+    PRACTICE,
+    RECORDED,
+    LoadedScene,
+    Setup,
+    parts,
+    run_block,
+    run_one,
+)
 from sim.laser import LaserSettings
 from tests.experiment_setup import ring_map_file, tiny_scenario
+from tests.test_experiment_records import strict_loads
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +54,10 @@ def test_interrupted_and_resumed_gives_the_same_trials_as_uninterrupted(tiny, tm
     moved = [r.cst for r in whole.rows if r.cst == r.cst]  # the pen moved (not NaN)
     assert len(moved) >= 2 and len(set(moved)) == len(moved)  # the trials differ
     assert all(0 < r.pose_error_m < 0.05 for r in whole.rows)
+    files = [tmp_path / "a" / "experiment.json", *(tmp_path / "a").glob("trials/*/trial.json")]
+    assert len(files) == 7 and all(strict_loads(f.read_text()) for f in files)
+    expert = strict_loads(files[0].read_text())["conditions"][0]
+    assert expert["name"] == "Expert" and expert["score"] is None  # no map score: null
     setup = _setup(tiny, tmp_path / "b")
     first = run_experiment(setup, {}, progress=False, only=blocks(setup.protocol)[:2])
     assert len(first.rows) == 2 and first.table_error
@@ -125,3 +138,32 @@ def test_the_command_writes_the_trials_and_the_poses(tiny, tmp_path, capsys):
     assert "6 trials" in capsys.readouterr().out
     assert (tmp_path / "e" / "poses.png").read_bytes()[:4] == b"\x89PNG"
     assert main([*args[:-2], "--seed", "6"]) == 2  # other settings, no --overwrite
+
+
+def _files(folder):
+    return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_a_trial_in_a_used_scene_gives_the_bytes_of_one_in_a_fresh_scene(tiny, tmp_path):
+    first, second = blocks(_setup(tiny, tmp_path).protocol)[:2]  # Expert, then ITCM-high
+    alone = _setup(tiny, tmp_path / "alone")
+    run_one(alone, second, 0)  # a scene of its own
+    used = _setup(tiny, tmp_path / "used")
+    scene = LoadedScene(used.scenario)
+    try:
+        run_one(used, first, 0, scene)  # from the other condition's pose, moved the arm
+        run_one(used, second, 0, scene)
+    finally:
+        scene.close()
+    trial = second.trial_id(0)
+    a, b = (tmp_path / x / "trials" / trial for x in ("alone", "used"))
+    assert (a / "trial.json").is_file() and (a / "bag").is_dir()
+    assert _files(a) == _files(b)
+    assert _files(a) != _files(tmp_path / "used" / "trials" / first.trial_id(0))
+
+
+def test_the_recorded_parts_are_queued_before_the_practice_parts():
+    todo = blocks(ProtocolSettings(participants=2))
+    jobs = parts(todo)
+    assert [j.kind for j in jobs] == [RECORDED] * 6 + [PRACTICE] * 6
+    assert [j.block for j in jobs] == todo + todo

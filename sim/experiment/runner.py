@@ -1,16 +1,18 @@
 """Run the experiment into a folder, resumably, and write what is written from it.
 
-DIR/experiment.json: the settings (scenario as run, protocol, laser, conditions,
-ablation); a rerun into DIR with the same settings resumes (finished trials are
-loaded, not run again), other settings are refused unless `overwrite` (which
-removes the earlier trials). DIR/trials/ID/: one folder per trial (`trials`).
+DIR/experiment.json (strict JSON: null for a missing number, `records`): the
+settings (scenario as run, protocol, laser, conditions, ablation); a rerun into
+DIR with the same settings resumes (finished trials are loaded, not run again),
+other settings are refused unless `overwrite` (which removes the earlier
+trials). DIR/trials/ID/: one folder per trial (`trials`).
 DIR/trials.csv (`itcm.report.write_trials`), DIR/table.md, table.csv and the
 figures (`itcm.report.write_report`), DIR/poses.png and DIR/films/ (`films`).
 
-Blocks (a participant's trials of one condition) are the unit of work, through
-`itcm.executor.execute` (local processes or Ray tasks); within a block the trials
-run in order, since whether a further repetition is needed depends on the outcome
-of the last.
+A block's (a participant's trials of one condition) practice trials and its recorded
+ones are the units of work (`trials.parts`: the recorded parts first), through
+`itcm.executor.execute` (local processes or Ray tasks); within a part the trials
+run in order, since whether a further recorded repetition is needed depends on the
+outcome of the last.
 """
 
 from __future__ import annotations
@@ -32,7 +34,8 @@ from itcm.errors import InvalidSetting, ItcmError
 from itcm.executor import execute
 from itcm.report import TrialRow, read_trials, write_report, write_trials
 from sim.experiment.protocol import Block, blocks
-from sim.experiment.trials import Setup, run_block
+from sim.experiment.records import strict, to_json, trial_row
+from sim.experiment.trials import Setup, parts, run_part
 
 SETTINGS_FILE = "experiment.json"
 
@@ -63,12 +66,13 @@ def settings_record(setup: Setup, extra: dict[str, Any]) -> dict[str, Any]:
         "conditions": [dataclasses.asdict(c) for c in setup.conditions],
         **extra,
     }
-    return json.loads(json.dumps(data))
+    return json.loads(json.dumps(strict(data)))
 
 
 def _canonical(value: Any) -> str:
-    """JSON text of `value` with sorted keys (NaN compares equal to NaN as text)."""
-    return json.dumps(value, sort_keys=True)
+    """JSON text of `value` with sorted keys, NaN as null (an experiment.json written
+    before null replaced NaN compares equal)."""
+    return json.dumps(strict(value), sort_keys=True)
 
 
 def _experiment_folder(path: Path) -> str | None:
@@ -111,11 +115,7 @@ def prepare(out: Path, settings: dict[str, Any], overwrite: bool) -> None:
                 shutil.rmtree(out / earlier_output, ignore_errors=True)
     out.mkdir(parents=True, exist_ok=True)
     with atomic_path(marker, ".json") as tmp:
-        tmp.write_text(json.dumps(settings, indent=1) + "\n")
-
-
-def _row(record: dict[str, Any]) -> TrialRow:
-    return TrialRow(**record["row"])
+        tmp.write_text(to_json(settings))
 
 
 def run_experiment(
@@ -162,14 +162,16 @@ def _run(
     )
     records: list[dict[str, Any]] = []
     with bar:
-        blocks_done = execute(functools.partial(run_block, setup), todo, workers, cluster=cluster)
-        for _, done in blocks_done:
+        parts_done = execute(
+            functools.partial(run_part, setup), parts(todo), workers, cluster=cluster
+        )
+        for _, done in parts_done:
             records.extend(done)
             bar.update(len(done))
     records.sort(
         key=lambda r: (r["row"]["participant"], r["row"]["order"], r["experiment"]["index"])
     )
-    rows = [_row(r) for r in records]
+    rows = [trial_row(r) for r in records]
     csv_path = out / "trials.csv"
     if csv_path.exists():
         read_trials(csv_path)  # refuses to replace what is not a trials table

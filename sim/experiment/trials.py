@@ -5,7 +5,8 @@ what the experiment adds: `experiment` (participant, condition, order, index,
 practice, the operator's repetition number, the seed, the condition's and the
 reached pose, the pose error), `row` (its `itcm.report.TrialRow`) and `replay`
 (the trial scenario as run, so `itcm replay` needs nothing else). trial.json is
-written last and atomically: a folder without it is an unfinished trial.
+strict JSON (null for a missing number, `sim.experiment.records`), written last
+and atomically: a folder without it is an unfinished trial.
 """
 
 from __future__ import annotations
@@ -29,8 +30,10 @@ from itcm.taskmap import BasePose
 from sim.experiment.conditions import Condition
 from sim.experiment.positioning import place_robot
 from sim.experiment.protocol import Block, ProtocolSettings, laser_rng
+from sim.experiment.records import nan_if_none, strict, to_json
 from sim.laser import LaserSettings
-from sim.operator.trial import TrialScenario, run_trial
+from sim.operator.trial import TrialScenario, resolve_pose, run_trial
+from sim.physics import Physics
 from sim.scene import SceneSettings
 
 PLACE_HEIGHT = 0.45
@@ -85,8 +88,36 @@ def score_trial(record: dict[str, Any], bag: Path, scene: SceneSettings, pose: B
     return {"success": failure == "", "failure": failure, **m}
 
 
-def run_one(setup: Setup, block: Block, j: int) -> dict[str, Any]:
+class LoadedScene:
+    """The scene the trials of one block run in, loaded at the first trial that runs
+    and kept with its renderers: compiling the scene costs ~0.1 s, the head camera's
+    renderer (its GL context, the meshes and the shadow map uploaded) ~0.8 s of
+    software GL, a sixth of the CPU time of the default experiment's average trial
+    (42 s simulated at 8× real time). Each trial resets the scene to its own pose
+    (`run_trial`'s `physics`), so a trial gives the same bytes whatever ran before
+    it."""
+
+    def __init__(self, scenario: TrialScenario) -> None:
+        self.scenario = scenario
+        self.physics: Physics | None = None
+
+    def at(self, pose: BasePose) -> Physics:
+        """The loaded scene (built for `pose` if not loaded yet)."""
+        if self.physics is None:
+            self.physics = Physics(resolve_pose(pose, self.scenario))
+        return self.physics
+
+    def close(self) -> None:
+        if self.physics is not None:
+            self.physics.close()
+            self.physics = None
+
+
+def run_one(setup: Setup, block: Block, j: int, scene: LoadedScene | None = None) -> dict[str, Any]:
     """Run trial j of `block` (or load it if its folder holds a finished trial).
+
+    Args:
+        scene: the block's loaded scene to run in (default: a new one for this trial).
 
     Returns:
         The trial's record (trial.json's content).
@@ -94,7 +125,7 @@ def run_one(setup: Setup, block: Block, j: int) -> dict[str, Any]:
     folder = setup.out / "trials" / block.trial_id(j)
     done = folder / "trial.json"
     if done.is_file():
-        return json.loads(done.read_text())
+        return strict(json.loads(done.read_text()))
     if folder.exists():
         shutil.rmtree(folder)  # an unfinished trial of an earlier run: its bag is partial
     folder.mkdir(parents=True)
@@ -104,7 +135,21 @@ def run_one(setup: Setup, block: Block, j: int) -> dict[str, Any]:
     placed = place_robot(
         condition, setup.scenario.scene, setup.laser, laser_rng(p.seed, block.participant, n)
     )
-    record = run_trial(setup.scenario, placed.pose, block.participant, n, p.seed, folder / "bag")
+    own = scene is None
+    scene = scene or LoadedScene(setup.scenario)
+    try:
+        record = run_trial(
+            setup.scenario,
+            placed.pose,
+            block.participant,
+            n,
+            p.seed,
+            folder / "bag",
+            physics=scene.at(placed.pose),
+        )
+    finally:
+        if own:
+            scene.close()
     practice = j < p.practice
     fields = score_trial(record, folder / "bag", setup.scenario.scene, placed.pose)
     row = TrialRow(
@@ -134,31 +179,71 @@ def run_one(setup: Setup, block: Block, j: int) -> dict[str, Any]:
     }
     record["row"] = dataclasses.asdict(row)
     record["replay"] = {"scenario": dataclasses.asdict(setup.scenario)}
+    record = strict(record)
     with atomic_path(done, ".json") as tmp:
-        tmp.write_text(json.dumps(record, indent=1, allow_nan=True) + "\n")
+        tmp.write_text(to_json(record))
     return record
+
+
+PRACTICE = "practice"
+RECORDED = "recorded"
+
+
+@dataclass(frozen=True)
+class Part:
+    """A block's practice trials or its recorded ones: apart, they are independent
+    (whether a recorded trial runs depends on the recorded ones before it only, and
+    every trial's seeds on its index), so they run as separate jobs.
+
+    Attributes:
+        block: the block; kind: `PRACTICE` or `RECORDED`.
+    """
+
+    block: Block
+    kind: str
+
+
+def parts(todo: list[Block]) -> list[Part]:
+    """The jobs of `todo`: every recorded part first, then the practice parts (the
+    recorded parts' lengths depend on their failures; the practice parts, of a fixed
+    count of trials, fill the end, so no worker idles long while one runs a last long
+    part)."""
+    return [Part(b, RECORDED) for b in todo] + [Part(b, PRACTICE) for b in todo]
+
+
+def run_part(setup: Setup, part: Part) -> list[dict[str, Any]]:
+    """The trials of one part in order, in one `LoadedScene`: the practice ones; or the
+    recorded ones until `repetitions` succeeded or `max_failures` failed."""
+    p = setup.protocol
+    records, successes, failures = [], 0, 0
+    j = 0 if part.kind == PRACTICE else p.practice
+    scene = LoadedScene(setup.scenario)
+    try:
+        while (
+            j < p.practice
+            if part.kind == PRACTICE
+            else successes < p.repetitions and failures <= p.max_failures
+        ):
+            record = run_one(setup, part.block, j, scene)
+            records.append(record)
+            if part.kind == RECORDED:
+                successes += bool(record["row"]["success"])
+                failures += not record["row"]["success"]
+            j += 1
+    finally:
+        scene.close()
+    return records
 
 
 def run_block(setup: Setup, block: Block) -> list[dict[str, Any]]:
     """All trials of one block in order: the practice ones, then recorded ones until
-    `repetitions` succeeded or `max_failures` failed."""
-    p = setup.protocol
-    records, successes, failures, j = [], 0, 0, 0
-    while successes < p.repetitions and failures <= p.max_failures:
-        record = run_one(setup, block, j)
-        records.append(record)
-        if j >= p.practice:
-            if record["row"]["success"]:
-                successes += 1
-            else:
-                failures += 1
-        j += 1
-    return records
+    `repetitions` succeeded or `max_failures` failed (`run_part`)."""
+    return [r for kind in (PRACTICE, RECORDED) for r in run_part(setup, Part(block, kind))]
 
 
 def replay_inputs(record: dict[str, Any]) -> tuple[TrialScenario, BasePose, int, int, int]:
     """(scenario, reached pose, participant, repetition n, seed) of a logged trial."""
     e = record["experiment"]
     scenario = from_dict(TrialScenario, record["replay"]["scenario"], "trial.json: replay.scenario")
-    pose = BasePose(**e["reached_pose"])
+    pose = BasePose(**{**e["reached_pose"], "score": nan_if_none(e["reached_pose"]["score"])})
     return scenario, pose, int(e["participant"]), int(e["repetition"]), int(e["seed"])
