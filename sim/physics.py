@@ -14,6 +14,7 @@ import numpy as np
 
 from itcm.errors import InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, CAMERA_FRAME, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME
+from itcm.transforms import rigid_inverse
 from sim import gl
 from sim.scene import (
     BASE_JOINTS,
@@ -306,15 +307,10 @@ class Physics:
         return self.body_pose("base_footprint")
 
     def in_base(self, T_world_x: np.ndarray) -> np.ndarray:
-        """Express a world pose (4, 4) in `base_footprint`: `T_base_x` (4, 4).
-
-        `T_world_base`⁻¹ as [Rᵀ, −Rᵀp] (rigid), a few times cheaper than a solve."""
+        """Express a world pose (4, 4) in `base_footprint`: `T_base_x` (4, 4)."""
         b = self._base
-        R_t = self.data.xmat[b].reshape(3, 3).T
-        T = np.array(T_world_x, float)
-        T[:3, :3] = R_t @ T[:3, :3]
-        T[:3, 3] = R_t @ (T[:3, 3] - self.data.xpos[b])
-        return T
+        T_base_world = rigid_inverse(_pose(self.data.xpos[b], self.data.xmat[b]))
+        return T_base_world @ np.asarray(T_world_x, float)
 
     def cup_pose(self) -> np.ndarray:
         return self.body_pose("cup_link")
