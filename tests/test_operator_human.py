@@ -11,6 +11,7 @@ import pytest
 
 from itcm.taskmap import BasePose
 from sim.master import MasterDevice
+from sim.operator import strategy as strat
 from sim.operator.frames import FrameSettings
 from sim.operator.human import HumanOperator, OperatorSettings, SceneKnowledge
 from sim.operator.participant import Participant
@@ -179,3 +180,55 @@ def test_reaching_down_in_front_of_the_table_steps_in():
     assert op.phase == "above" and op.step_in == 0.0
     back = (op.sub.end - op.sub.start) * TRIAL_MASTER.scale
     np.testing.assert_allclose(back, [-2 * s.touch.back_off, 0, 0], atol=0.01)
+
+
+def test_every_retreat_way_ends_as_far_from_the_place():
+    """Each way of retreating ends ‖`retreat`‖ from the place point: back and up along
+    the approach, straight up from where the gripper is, aside either way and up."""
+    st = OperatorSettings().strategy
+    place, a = np.array([0.2, 0.1, 0.41]), np.array([1.0, 0.0, 0.0])
+    at = place + np.array([-0.05, 0.02, 0.08])
+    ends = [strat.retreat_target(st, k, place, at, a) for k in range(strat.RETREAT_WAYS)]
+    reach = np.hypot(*st.retreat)
+    np.testing.assert_allclose(np.linalg.norm(np.array(ends) - place, axis=1), reach)
+    np.testing.assert_allclose(ends[0], place + np.array([-st.retreat[0], 0, st.retreat[1]]))
+    np.testing.assert_allclose(ends[1][:2], at[:2])
+    np.testing.assert_allclose(ends[2] - place, [0, st.retreat[0], st.retreat[1]])
+    np.testing.assert_allclose(ends[3] - place, [0, -st.retreat[0], st.retreat[1]])
+
+
+def test_a_retreat_cut_at_the_pen_edge_goes_up_instead():
+    """With the place near the base, the retreat back along the approach meets the
+    pen's near edge: the operator then retreats straight up, where the pen has room,
+    rather than stopping there (SPEC.md §6: tct ends at a distance, any direction)."""
+    s = dataclasses.replace(OperatorSettings(), frames=FrameSettings(enabled=False))
+    op = HumanOperator(s, Participant(0), 1, TRIAL_MASTER, _knowledge(), 0)
+    op.a, op.place, op.held_z = np.array([1.0, 0.0, 0.0]), np.array([0.2, 0.0, 0.4]), 0.45
+    op.pen = (np.array([0.2, 0.0, 0.5]) - TRIAL_MASTER.slave_origin) / TRIAL_MASTER.scale
+    op.gripper_belief = op.expected_gripper()
+    op._enter("retreat", 0.0)
+    op._move(_percept(1.0, np.zeros(3)), 1.0)
+    assert op.at_edge and op.retreat_way == 0
+    op.pen = op.sub.end.copy()
+    op.gripper_belief, op.ready, op.moved = op.expected_gripper(), 0.0, 0.0
+    op._move(_percept(5.0, np.zeros(3)), 5.0)
+    assert op.phase == "retreat" and op.retreat_way == 1
+    step = (op.sub.end - op.sub.start) * TRIAL_MASTER.scale
+    assert step[2] > 0.25 and np.linalg.norm(step[:2]) < 0.03
+    end = TRIAL_MASTER.slave_origin + TRIAL_MASTER.scale * op.sub.end
+    reach = np.linalg.norm(end - op._place_point())
+    assert reach == pytest.approx(np.hypot(*s.strategy.retreat), abs=0.05)
+
+
+def test_a_cup_seen_left_behind_while_transferring_is_grasped_again():
+    """Transferring with the cup seen standing away from the gripper (the grasp missed
+    it), the operator opens the gripper and goes for the cup where it is seen."""
+    s = dataclasses.replace(OperatorSettings(), frames=FrameSettings(enabled=False))
+    op = HumanOperator(s, Participant(0), 1, TRIAL_MASTER, _knowledge(), 0)
+    op.a, op.place, op.gripper = np.array([1.0, 0.0, 0.0]), np.array([0.9, 0.0, 0.4]), True
+    op.gripper_belief = np.array([0.9, 0.1, 0.5])
+    op.left_behind = np.array([0.9, 0.2, 0.4])
+    op._enter("transfer", 0.0)
+    op._move(_percept(1.0, np.zeros(3)), 1.0)
+    assert op.phase == "above" and not op.gripper and op.outcome.missed == 1
+    np.testing.assert_allclose(op.cup, op.left_behind)

@@ -170,6 +170,7 @@ class HumanOperator:
         self.approach_known = False
         self.step_in = 0.0
         self.at_edge = False
+        self.retreat_way = 0
         self._finished = False
         self._enter("couple", 0.0)
 
@@ -236,15 +237,18 @@ class HumanOperator:
             else float(np.linalg.norm(self.gripper_belief - previous))
         )
         if self.gripper and self.phase in ("lift", "transfer", "lower"):
-            if self.phase == "lift":  # does the cup come up with the gripper?
-                c = self.perception.estimate(frame, "cup", z=self.judgement[1])
-                self.left_behind = (
-                    None if c is None else c.position - [0, 0, CUP_GRASP_BELOW_CENTRE]
-                )
-                if self.left_behind is not None and self.gripper_belief is not None:
-                    below = self.gripper_belief[2] - self.left_behind[2]
-                    if below < 0.5 * self.settings.strategy.lift:
-                        self.left_behind = None  # seen at the gripper: held
+            # does the cup come along? A held cup is seen at the gripper (or hidden by
+            # its fingers); one seen whole, away from the gripper, stayed behind
+            c = self.perception.estimate(frame, "cup", z=self.judgement[1])
+            self.left_behind = None if c is None else c.position - [0, 0, CUP_GRASP_BELOW_CENTRE]
+            if self.left_behind is not None and self.gripper_belief is not None:
+                lift = self.settings.strategy.lift
+                if self.phase == "lift":
+                    apart = self.gripper_belief[2] - self.left_behind[2] >= 0.5 * lift
+                else:
+                    apart = np.linalg.norm(self.gripper_belief - self.left_behind) >= lift
+                if not apart:
+                    self.left_behind = None  # seen at the gripper: held
             if self.gripper_belief is not None:
                 self.cup = self.gripper_belief.copy()
             return
@@ -268,6 +272,7 @@ class HumanOperator:
         self.phase = phase
         self.phase_moves = 0
         self.phase_start = now
+        self.retreat_way = 0
         self.outcome.phase_times[phase] = now
         self.outcome.events.append((now, phase))
 
@@ -368,13 +373,18 @@ class HumanOperator:
 
     def _move(self, percept: Percept, now: float) -> None:
         s, m = self.settings.strategy, self.movement
+        force = percept.master.force_m
+        touch = self.settings.touch
+        moving = self.sub is not None and now < self.sub.t_end
+        if self.phase in ("touch-down", "lower") and moving and felt(touch, force):
+            self.sub = None  # the table felt: stop pressing on, where the pen is
+            self.ready = now + m.delay
+            return
         if now < self.ready or self.gripper_belief is None:
             return
         if self.sub is not None and self.moved > s.settle and now < self.ready + 1.0:
             return
         phase = self.phase
-        force = percept.master.force_m
-        touch = self.settings.touch
         if phase == "lower" and pushed_down(touch, force):
             self._advance(now)
             return
@@ -402,13 +412,15 @@ class HumanOperator:
                 return
             self._plan(now, back_off(touch, force, self.a), m.tolerance, rotate=False)
             return
+        held = phase in ("transfer", "lower") or (phase == "lift" and self.phase_moves)
+        if self.gripper and held and self.left_behind is not None:
+            self.outcome.missed += 1  # the cup stayed on the table: open, grasp again
+            self.gripper = False
+            self.cup, self.cup_looks = self.left_behind, [self.left_behind]
+            self._start_grasp(now)
+            return
         if phase in ("lift", "clear"):  # straight up by hand, not by eye
-            if self.phase_moves and phase == "lift" and self.left_behind is not None:
-                self.outcome.missed += 1  # the cup stayed on the table: open, grasp again
-                self.gripper = False
-                self.cup, self.cup_looks = self.left_behind, [self.left_behind]
-                self._start_grasp(now)
-            elif self.phase_moves:
+            if self.phase_moves:
                 self._advance(now)
             else:
                 rise = s.lift if phase == "lift" else 0.5 * s.clearance
@@ -418,9 +430,20 @@ class HumanOperator:
             self.at_edge = False  # the pen at its edge, the gripper short: come in nearer
             self.step_in = min(self.step_in + s.step_in, s.pre_grasp - s.fingers_clear)
             self.judged_at = None  # and look again
+        if phase == "retreat" and self.phase_moves and self.at_edge:
+            self.at_edge = False  # the pen meets its edge: retreat another way
+            self.retreat_way += 1
+            if self.retreat_way >= strat.RETREAT_WAYS:
+                self._advance(now)  # back as far as the pen goes
+                return
         near = ("above", "pre-grasp", "touch-down")
         cup = self.cup + self.step_in * self.a if phase in near else self.cup
-        goal = strat.target(s, phase, cup, self._place_point(), self.a)
+        if phase == "retreat":
+            goal = strat.retreat_target(
+                s, self.retreat_way, self._place_point(), self.gripper_belief, self.a
+            )
+        else:
+            goal = strat.target(s, phase, cup, self._place_point(), self.a)
         tol = m.tolerance if phase in ("enclose", "lower", "touch-down") else s.coarse
         err = goal - self.gripper_belief
         miss = float(np.linalg.norm(err))
@@ -430,9 +453,7 @@ class HumanOperator:
             across = float(np.linalg.norm(err - along * self.a))
             miss = max(across, abs(along) / s.finger_reach)
         done = miss <= tol and abs(self.yaw_target - self.yaw) <= m.yaw_tolerance
-        if done or (
-            phase == "retreat" and self.phase_moves and self.at_edge
-        ):  # back as far as the pen goes
+        if done:
             if phase == "touch-down":  # down as far as it meant, no table: in front of it
                 self.step_in += s.step_in
                 self._enter("pre-grasp", now)  # straight up first, clear of the edge

@@ -16,8 +16,8 @@ cup is between the fingers; a push from the side is a finger on the cup, and the
 operator backs off); close the gripper; lift (by hand: the pen up; the cup seen
 still on the table below the gripper: open and grasp it again); transfer low
 over the table; lower until the table is felt (aiming `touch_depth` below the place
-height); release; up (by hand), clear of the cup; retreat (or as far back as the
-pen goes: its workspace edge is felt); look for the cup (moving
+height); release; up (by hand), clear of the cup; retreat (back and up; where the pen
+meets its workspace edge, as far up, or aside and up: `retreat_target`); look for the cup (moving
 the gripper aside, one side then the other, while the arm hides it; after
 `look_tries` such moves without seeing it the operator trusts its placing); if the
 cup is then seen outside the place circle, re-grasp it (up to `corrections` times);
@@ -97,7 +97,8 @@ class StrategySettings:
         retreat: distance back along the approach and up to retreat to (0.30, 0.25:
             0.39 m from the place position, beyond the 0.30 m where tct ends even
             when misjudged by a few cm; inside the pen's depth: 0.36 m back hit its
-            edge in 8 of 20 Expert trials).
+            edge in 8 of 20 Expert trials); where the pen meets its edge the
+            operator retreats as far another way (`retreat_target`).
         look_aside: sideways move [m] when the retreated gripper still hides the cup.
         look_tries: look-aside moves (alternating sides, the later ones twice as far)
             before the operator stops looking and trusts its placing (4: our guess).
@@ -190,5 +191,33 @@ def target(
     if phase == "lower":
         return place - s.touch_depth * up
     if phase == "retreat":
-        return place - s.retreat[0] * a + s.retreat[1] * up
+        return retreat_target(s, 0, place, place, a)
     raise InvalidSetting(f"phase {phase!r} has no target")
+
+
+RETREAT_WAYS = 4
+"""Ways of retreating, tried in turn while the pen meets its workspace edge: back along
+the approach and up, straight up from where the gripper is, aside to the left and up,
+aside to the right and up."""
+
+
+def retreat_target(
+    settings: StrategySettings, way: int, place: np.ndarray, at: np.ndarray, a: np.ndarray
+) -> np.ndarray:
+    """TCP target (3,) [m] in `base_footprint` of the `way`-th retreat (0 ≤ way <
+    `RETREAT_WAYS`), each as far from the place point `place` (3,) as the planned
+    retreat (‖`retreat`‖): a retreat ends at a distance from the place, in any
+    direction that clears the cup (SPEC.md §6), so a person whose pen meets its edge
+    goes another way where the pen has room. `at` (3,): the gripper now (believed);
+    `a` (3,): the approach direction."""
+    back, rise = settings.retreat
+    reach = float(np.hypot(back, rise))
+    up = np.array([0.0, 0.0, 1.0])
+    if way == 0:
+        return place - back * a + rise * up
+    if way == 1:
+        level = np.array([at[0] - place[0], at[1] - place[1], 0.0])
+        level_sq = min(float(level @ level), reach**2)
+        return place + level + np.sqrt(reach**2 - level_sq) * up
+    side = np.array([-a[1], a[0], 0.0]) * (1 if way == 2 else -1)
+    return place + back * side + rise * up
