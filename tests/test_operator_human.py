@@ -232,3 +232,50 @@ def test_a_cup_seen_left_behind_while_transferring_is_grasped_again():
     op._move(_percept(1.0, np.zeros(3)), 1.0)
     assert op.phase == "above" and not op.gripper and op.outcome.missed == 1
     np.testing.assert_allclose(op.cup, op.left_behind)
+
+
+def test_feeling_the_table_mid_movement_stops_the_pen_there():
+    """Reaching down (touch-down, lower) the operator stops the pen where it feels the
+    table, a visuomotor delay before its next move, rather than pressing on to the
+    planned depth (pressing on tipped the cup)."""
+    s = dataclasses.replace(OperatorSettings(), frames=FrameSettings(enabled=False))
+    for phase in ("touch-down", "lower"):
+        op = HumanOperator(s, Participant(0), 1, TRIAL_MASTER, _knowledge(), 0)
+        op.a, op.cup, op.place = np.array([1.0, 0.0, 0.0]), np.array([0.9, 0.2, 0.41]), np.zeros(3)
+        op.gripper_belief = op.expected_gripper()
+        op._enter(phase, 0.0)
+        op._plan(0.0, np.array([0.0, 0.0, -0.1]), 0.01, rotate=False)
+        mid = 0.5 * op.sub.t_end
+        op._move(_percept(mid, np.zeros(3)), mid)
+        assert op.sub is not None  # nothing felt: it moves on
+        op._move(_percept(mid, [0.0, 0.0, 1.0]), mid)
+        assert op.sub is None and op.ready == pytest.approx(mid + op.movement.delay)
+        assert op.phase == phase
+
+
+def _coming_down(s: OperatorSettings, height: float) -> HumanOperator:
+    """An operator coming down to its pre-grasp, the gripper believed at `height` [m],
+    that feels a push up."""
+    op = HumanOperator(s, Participant(0), 1, TRIAL_MASTER, _knowledge(), 0)
+    op.a, op.cup = np.array([1.0, 0.0, 0.0]), np.array([0.9, 0.2, 0.41])
+    op.place, op.judged_at = np.array([0.9, 0.0, 0.37]), np.array([0.8, 0.2, height])
+    op.gripper_belief = np.array([0.8, 0.2, height])
+    op._enter("pre-grasp", 0.0)
+    op._move(_percept(1.0, [0.0, 0.0, 1.0]), 1.0)
+    return op
+
+
+def test_coming_down_onto_the_cup_backs_off_and_looks_again():
+    """A push up felt while coming down to the pre-grasp, the gripper believed well above
+    the table, is the fingers on the cup's rim: the operator backs off along the
+    approach and up, aims its pre-grasp `step_in` further back and judges afresh; the
+    same push at the table's height is the table: it goes on to feel it."""
+    s = dataclasses.replace(OperatorSettings(), frames=FrameSettings(enabled=False))
+    st = s.strategy
+    assert _coming_down(s, 0.39).phase == "touch-down"
+    op = _coming_down(s, 0.48)
+    assert op.phase == "pre-grasp" and op.step_in == pytest.approx(-st.step_in)
+    back = (op.sub.end - op.sub.start) * TRIAL_MASTER.scale
+    np.testing.assert_allclose(back, [-s.touch.back_off, 0, 0.5 * st.clearance], atol=0.01)
+    there = TRIAL_MASTER.slave_origin + TRIAL_MASTER.scale * op.sub.end
+    np.testing.assert_allclose(op.judged_at, there)  # judged afresh where it goes

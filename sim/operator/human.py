@@ -376,8 +376,8 @@ class HumanOperator:
         force = percept.master.force_m
         touch = self.settings.touch
         moving = self.sub is not None and now < self.sub.t_end
-        if self.phase in ("touch-down", "lower") and moving and felt(touch, force):
-            self.sub = None  # the table felt: stop pressing on, where the pen is
+        if self.phase in ("pre-grasp", "touch-down", "lower") and moving and felt(touch, force):
+            self.sub = None  # a contact felt: stop pressing on, where the pen is
             self.ready = now + m.delay
             return
         if now < self.ready or self.gripper_belief is None:
@@ -387,6 +387,16 @@ class HumanOperator:
         phase = self.phase
         if phase == "lower" and pushed_down(touch, force):
             self._advance(now)
+            return
+        if phase == "pre-grasp" and pushed_down(touch, force):
+            rim = self.place[2] + 0.5 * self.scene.cup_size[1]
+            if self.gripper_belief[2] < rim:  # the table, lower than believed: feel it
+                self._advance(now)
+                return
+            self.step_in -= s.step_in  # coming down onto the cup's rim: back, look again
+            self.judged_at = None
+            up = np.array([0.0, 0.0, 0.5 * s.clearance])
+            self._plan(now, up - touch.back_off * self.a, m.tolerance, rotate=False)
             return
         if phase in ("pre-grasp", "touch-down", "touch-up") and pressed_down(touch, force):
             self.step_in = 0.0  # caught under the table's edge: back out, in from above
