@@ -125,3 +125,32 @@ def test_projection_and_rays_are_inverse():
 def test_cylinder_area_side_and_top():
     assert cylinder_area(0.04, 0.09, np.array([1.0, 0.0, 0.0])) == pytest.approx(0.08 * 0.09)
     assert cylinder_area(0.04, 0.09, np.array([0.0, 0.0, -1.0])) == pytest.approx(math.pi * 0.0016)
+
+
+def test_judging_a_reading_moves_it_by_the_spreads_along_and_across_the_ray():
+    """`judge` puts a reading at its distance along the ray, misjudged by `along_sd`·d
+    along the ray (half that with the shadow) and `across_sd`·d across it, perpendicular."""
+    s = PerceptionSettings()
+    perception = Perception(s, {}, (), (), np.random.default_rng(0))
+    frame = CameraFrame(np.zeros((0, 0, 3), np.uint8), np.zeros((4, 4, 2)), 1.0, np.eye(4))
+    ray, dist = np.array([0.6, 0.0, 0.8]), 1.5
+    exact = perception.judge(frame, ray, dist, np.zeros(3)).position
+    np.testing.assert_allclose(exact, dist * ray)
+    along = perception.judge(frame, ray, dist, np.array([1.0, 0, 0])).position - exact
+    np.testing.assert_allclose(along, s.along_sd * dist * ray)
+    shadow = perception.judge(frame, ray, dist, np.array([1.0, 0, 0]), shadow=True)
+    np.testing.assert_allclose(shadow.position - exact, s.shadow_gain * along)
+    across = perception.judge(frame, ray, dist, np.array([0, 1.0, 1.0])).position - exact
+    assert abs(across @ ray) < 1e-12
+    assert np.linalg.norm(across) == pytest.approx(math.sqrt(2) * s.across_sd * dist)
+
+
+def test_one_looks_misjudgements_are_shared_between_objects_as_set():
+    """Draws of one look are standard normal per component; between two objects the
+    along-ray parts correlate by `shared_depth`, the across parts by `shared_across`."""
+    s = PerceptionSettings(shared_depth=0.8, shared_across=0.5)
+    perception = Perception(s, {}, (), (), np.random.default_rng(3))
+    z = np.array([perception.judgement(2) for _ in range(20000)])  # (K, 2, 3)
+    np.testing.assert_allclose(z.reshape(-1, 3).std(axis=0), 1.0, atol=0.03)
+    corr = [np.corrcoef(z[:, 0, k], z[:, 1, k])[0, 1] for k in range(3)]
+    np.testing.assert_allclose(corr, [0.8, 0.5, 0.5], atol=0.03)

@@ -156,7 +156,7 @@ class HumanOperator:
         self.left_behind: np.ndarray | None = None
         self.gripper_seen = False
         self.cup: np.ndarray | None = None
-        self.place_samples: list[np.ndarray] = []
+        self.place_reading: tuple[CameraFrame, np.ndarray, float] | None = None
         self.place: np.ndarray | None = None
         self.a = np.array([1.0, 0.0, 0.0])
         self.held_z = 0.0
@@ -165,7 +165,7 @@ class HumanOperator:
         self.yaw_target = 0.0
         self.psi = 0.0
         self.moved = np.inf
-        self.judgement = self.perception.judgement(2)
+        self.judgement = self.perception.judgement(3)
         self.judged_at: np.ndarray | None = None
         self.approach_known = False
         self.step_in = 0.0
@@ -214,7 +214,7 @@ class HumanOperator:
         if frame is None:
             return
         self.psi = view_yaw(frame.T_base_cam)
-        if self.place is None:
+        if self.place_reading is None:
             self._look_for_place(frame)
         table_z = None if self.place is None else float(self.place[2])
         ahead = PALM_TO_TCP * self.heading()
@@ -261,11 +261,18 @@ class HumanOperator:
             self.cup = np.mean(self.cup_looks[-50:], axis=0)
 
     def _look_for_place(self, frame: CameraFrame) -> None:
-        p = self.perception.estimate(frame, "place")
-        if p is not None:
-            self.place_samples.append(p.position)
-        if len(self.place_samples) >= 5:
-            self.place = np.mean(self.place_samples, axis=0)
+        reading = self.perception.measure(frame, "place")
+        if reading is not None:
+            self.place_reading = (frame, *reading)
+            self._judge_place()
+
+    def _judge_place(self) -> None:
+        """Judge the place marker with this look's misjudgement (shared in part with the
+        gripper's and the cup's): the head does not move, so the operator knows where
+        the marker lies in the image from its first sight of it, before the cup covers
+        part of it, and judges the cup against it, both in one look."""
+        if self.place_reading is not None:
+            self.place = self.perception.judge(*self.place_reading, self.judgement[2]).position
 
     # -- deciding ------------------------------------------------------------
     def _enter(self, phase: str, now: float) -> None:
@@ -503,8 +510,9 @@ class HumanOperator:
         there = np.asarray(self.master.slave_origin) + self.master.scale * self.sub.end
         rejudge = self.settings.perception.rejudge
         if self.judged_at is None or np.linalg.norm(there - self.judged_at) > rejudge:
-            self.judgement = self.perception.judgement(2)
+            self.judgement = self.perception.judgement(3)
             self.judged_at = there
+            self._judge_place()
 
     def _advance(self, now: float) -> None:
         nxt = {

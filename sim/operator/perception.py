@@ -53,6 +53,12 @@ class PerceptionSettings:
             view of a place, not a fresh error at every glance; drawn afresh at every
             correction the gripper's belief jumped by the along-ray spread, ~4 cm, at
             each fine move and enclosing the cup stalled in 4 of 20 Expert trials).
+        shared_across: the same for the across-ray misjudgement (0.8: our guess, as
+            `shared_depth`; two objects side by side in one image are placed against
+            each other far better than either is located: a finger beside the cup,
+            the cup on the marker; independent, the 1.9-cm spread of each at 1.1 m
+            put the fingers on the cup's side, pushing it off, and left the cup
+            outside the circle in 4 of 20 Expert trials).
         min_pixels: fewer visible pixels than this and an object counts as unseen.
         shadow_window: half-width [px] of the patch looked at for the shadow.
     """
@@ -62,6 +68,7 @@ class PerceptionSettings:
     shared_depth: float = 0.8
     shadow_gain: float = 0.5
     rejudge: float = 0.05
+    shared_across: float = 0.8
     min_pixels: int = 12
     shadow_window: int = 2
 
@@ -71,10 +78,11 @@ class PerceptionSettings:
             or self.along_sd < 0
             or not 0 < self.shadow_gain <= 1
             or not 0 <= self.shared_depth <= 1
+            or not 0 <= self.shared_across <= 1
         ):
             raise InvalidSetting(
-                f"perception spreads must be ≥ 0, shadow_gain in (0, 1], shared_depth in "
-                f"[0, 1]: {self}"
+                f"perception spreads must be ≥ 0, shadow_gain in (0, 1], shared_depth and "
+                f"shared_across in [0, 1]: {self}"
             )
 
 
@@ -169,11 +177,12 @@ class Perception:
 
     def judgement(self, n: int) -> np.ndarray:
         """Standard normal draws (n, 3) of one look's misjudgement of n objects (along,
-        across, across); the along-ray parts share `shared_depth` of their variance."""
+        across, across); the along-ray parts share `shared_depth` of their variance, the
+        across parts `shared_across`."""
         z = self.rng.standard_normal((n, 3))
-        rho = self.settings.shared_depth
-        z[:, 0] = np.sqrt(rho) * self.rng.standard_normal() + np.sqrt(1 - rho) * z[:, 0]
-        return z
+        common = self.rng.standard_normal(3)
+        rho = np.array([self.settings.shared_depth, *[self.settings.shared_across] * 2])
+        return np.sqrt(rho) * common + np.sqrt(1 - rho) * z
 
     def hidden_in_part(self, frame: CameraFrame, mask: np.ndarray) -> bool:
         """Does the object's pixel `mask` (H, W) border the robot's pixels (1 px around)?"""
@@ -242,9 +251,23 @@ class Perception:
         if reading is None:
             return None
         ray, dist = reading
-        s = self.settings
         p = frame.T_base_cam[:3, 3] + dist * ray
         shadow = table_z is not None and self.shadow_seen(frame, p, table_z)
+        return self.judge(frame, ray, dist, z, shadow)
+
+    def judge(
+        self,
+        frame: CameraFrame,
+        ray: np.ndarray,
+        dist: float,
+        z: np.ndarray | None = None,
+        shadow: bool = False,
+    ) -> Estimate:
+        """The noisy estimate of what `measure` read (unit `ray` (3,) in `base_footprint`,
+        distance `dist` [m] along it) in `frame`, with draws `z` (3,) (None: fresh) and
+        the along-ray spread cut by the shadow cue when `shadow`."""
+        s = self.settings
+        p = frame.T_base_cam[:3, 3] + dist * ray
         along = s.along_sd * dist * (s.shadow_gain if shadow else 1.0)
         across = s.across_sd * dist
         e1 = np.cross(ray, [0.0, 0.0, 1.0])

@@ -5,24 +5,28 @@ coupling the gripper jumps to the pen's goal, so the operator starts it high ove
 the table's near edge, above the cup, wherever the cup stands); approach the cup
 from above its pre-grasp (the table is in the way from below; when the pen stops at
 its workspace edge short of it, from `step_in` nearer, looking again); down to the
-pre-grasp; on down until the table is felt (reaching the depth without feeling it,
-the gripper went down in front of the table's edge: straight up by `clearance`,
-to the pre-grasp `step_in` further in, and down again; felt pressed down, it is
-caught under the edge: back out and in again from above), then up by `touch_rise` until it is no
-longer felt and once more (the thesis' participants felt the table to find the
-height); in at that pen height to enclose the cup, until it is seen between the
-fingers or the palm is felt against it (a push straight back along the approach: the
-cup is between the fingers; a push from the side is a finger on the cup, and the
-operator backs off); close the gripper; lift (by hand: the pen up; the cup seen
-still on the table below the gripper: open and grasp it again); transfer low
-over the table; lower until the table is felt (aiming `touch_depth` below the place
-height); release; up (by hand), clear of the cup; retreat (back and up; where the pen
-meets its workspace edge, as far up, or aside and up: `retreat_target`); look for the cup (moving
-the gripper aside, one side then the other, while the arm hides it; after
-`look_tries` such moves without seeing it the operator trusts its placing); if the
-cup is then seen outside the place circle, re-grasp it (up to `corrections` times);
-uncouple. A phase that takes longer than `phase_timeout` ends the trial as failed
-(stuck).
+pre-grasp (a push up felt on the way, well above the table, is the fingers on the
+cup's rim: back and up, the pre-grasp `step_in` further back, looking again); coming
+down (to the pre-grasp, feeling for the table, lowering the cup) the operator stops
+the pen where it feels a contact; on down until the table is felt (reaching the
+depth without feeling it, the gripper went down in front of the table's edge:
+straight up by `clearance`, to the pre-grasp `step_in` further in, and down again;
+felt pressed down, it is caught under the edge: back out and in again from above),
+then up by `touch_rise` until it is no longer felt and once more (the thesis'
+participants felt the table to find the height); in at that pen height to enclose
+the cup, until it is seen between the fingers or the palm is felt against it (a push
+straight back along the approach: the cup is between the fingers; a push from the
+side is a finger on the cup, and the operator backs off); close the gripper; lift
+(by hand: the pen up); transfer low over the table; lower until the table is felt
+(aiming `touch_depth` below the place height) — while lifting, transferring or
+lowering, the cup seen standing away from the gripper was missed: open and grasp it
+again; release; up (by hand), clear of the cup; retreat (back and up; where the pen
+meets its workspace edge, as far up, or aside and up: `retreat_target`); look for
+the cup (moving the gripper aside, one side then the other, while the arm hides it;
+after `look_tries` such moves without seeing it the operator trusts its placing); if
+the cup is then seen outside the place circle, re-grasp it (up to `corrections`
+times); uncouple. A phase that takes longer than `phase_timeout` ends the trial as
+failed (stuck).
 
 Targets are TCP positions in `base_footprint` built from what the operator
 believes (the cup, the place marker), with `a` the approach direction: level,
