@@ -237,7 +237,7 @@ def test_a_cup_seen_left_behind_while_transferring_is_grasped_again():
 def test_feeling_the_table_mid_movement_stops_the_pen_there():
     """Reaching down (touch-down, lower) the operator stops the pen where it feels the
     table, a visuomotor delay before its next move, rather than pressing on to the
-    planned depth (pressing on tipped the cup)."""
+    planned depth (pressing on tipped the cup); moving away from a contact it goes on."""
     s = dataclasses.replace(OperatorSettings(), frames=FrameSettings(enabled=False))
     for phase in ("touch-down", "lower"):
         op = HumanOperator(s, Participant(0), 1, TRIAL_MASTER, _knowledge(), 0)
@@ -251,6 +251,10 @@ def test_feeling_the_table_mid_movement_stops_the_pen_there():
         op._move(_percept(mid, [0.0, 0.0, 1.0]), mid)
         assert op.sub is None and op.ready == pytest.approx(mid + op.movement.delay)
         assert op.phase == phase
+        op._plan(mid, np.array([0.0, 0.0, 0.1]), 0.01, rotate=False)
+        later = 0.5 * (mid + op.sub.t_end)
+        op._move(_percept(later, [0.0, 0.0, 1.0]), later)
+        assert op.sub is not None  # moving up, away from the table it rests on: on
 
 
 def _coming_down(s: OperatorSettings, height: float) -> HumanOperator:

@@ -107,6 +107,13 @@ class Outcome:
     thinking: float = 0.0
 
 
+def _opposes(force: np.ndarray, move: np.ndarray) -> bool:
+    """Does a felt force (3,) push back against a pen move (3,), within 60° of straight
+    against it (a contact ahead of the move, not one it slides along)?"""
+    n = float(np.linalg.norm(force) * np.linalg.norm(move))
+    return n > 0 and float(force @ move) < -0.5 * n
+
+
 class HumanOperator:
     """A simulated participant doing the pick-and-place (implements `sim.teleop.Operator`).
 
@@ -383,8 +390,9 @@ class HumanOperator:
         force = percept.master.force_m
         touch = self.settings.touch
         moving = self.sub is not None and now < self.sub.t_end
-        if self.phase in ("pre-grasp", "touch-down", "lower") and moving and felt(touch, force):
-            self.sub = None  # a contact felt: stop pressing on, where the pen is
+        against = moving and _opposes(force, self.sub.end - self.sub.start)
+        if self.phase in ("pre-grasp", "touch-down", "lower") and against and felt(touch, force):
+            self.sub = None  # a contact felt ahead: stop pressing on, where the pen is
             self.ready = now + m.delay
             return
         if now < self.ready or self.gripper_belief is None:
