@@ -109,7 +109,7 @@ class Outcome:
 
 def _opposes(force: np.ndarray, move: np.ndarray) -> bool:
     """Does a felt force (3,) push back against a pen move (3,), within 60° of straight
-    against it (a contact ahead of the move, not one it slides along)?"""
+    against it (a contact ahead of the move, not one it slides along; 60°: our guess)?"""
     n = float(np.linalg.norm(force) * np.linalg.norm(move))
     return n > 0 and float(force @ move) < -0.5 * n
 
