@@ -11,6 +11,7 @@ import pytest
 
 from itcm.taskmap import BasePose
 from sim.master import MasterDevice
+from sim.operator import strategy as strat
 from sim.operator.frames import FrameSettings
 from sim.operator.human import HumanOperator, OperatorSettings, SceneKnowledge
 from sim.operator.participant import Participant
@@ -179,3 +180,106 @@ def test_reaching_down_in_front_of_the_table_steps_in():
     assert op.phase == "above" and op.step_in == 0.0
     back = (op.sub.end - op.sub.start) * TRIAL_MASTER.scale
     np.testing.assert_allclose(back, [-2 * s.touch.back_off, 0, 0], atol=0.01)
+
+
+def test_every_retreat_way_ends_as_far_from_the_place():
+    """Each way of retreating ends ‖`retreat`‖ from the place point: back and up along
+    the approach, straight up from where the gripper is, aside either way and up."""
+    st = OperatorSettings().strategy
+    place, a = np.array([0.2, 0.1, 0.41]), np.array([1.0, 0.0, 0.0])
+    at = place + np.array([-0.05, 0.02, 0.08])
+    ends = [strat.retreat_target(st, k, place, at, a) for k in range(strat.RETREAT_WAYS)]
+    reach = np.hypot(*st.retreat)
+    np.testing.assert_allclose(np.linalg.norm(np.array(ends) - place, axis=1), reach)
+    np.testing.assert_allclose(ends[0], place + np.array([-st.retreat[0], 0, st.retreat[1]]))
+    np.testing.assert_allclose(ends[1][:2], at[:2])
+    np.testing.assert_allclose(ends[2] - place, [0, st.retreat[0], st.retreat[1]])
+    np.testing.assert_allclose(ends[3] - place, [0, -st.retreat[0], st.retreat[1]])
+
+
+def test_a_retreat_cut_at_the_pen_edge_goes_up_instead():
+    """With the place near the base, the retreat back along the approach meets the
+    pen's near edge: the operator then retreats straight up, where the pen has room,
+    rather than stopping there (SPEC.md §6: tct ends at a distance, any direction)."""
+    s = dataclasses.replace(OperatorSettings(), frames=FrameSettings(enabled=False))
+    op = HumanOperator(s, Participant(0), 1, TRIAL_MASTER, _knowledge(), 0)
+    op.a, op.place, op.held_z = np.array([1.0, 0.0, 0.0]), np.array([0.2, 0.0, 0.4]), 0.45
+    op.pen = (np.array([0.2, 0.0, 0.5]) - TRIAL_MASTER.slave_origin) / TRIAL_MASTER.scale
+    op.gripper_belief = op.expected_gripper()
+    op._enter("retreat", 0.0)
+    op._move(_percept(1.0, np.zeros(3)), 1.0)
+    assert op.at_edge and op.retreat_way == 0
+    op.pen = op.sub.end.copy()
+    op.gripper_belief, op.ready, op.moved = op.expected_gripper(), 0.0, 0.0
+    op._move(_percept(5.0, np.zeros(3)), 5.0)
+    assert op.phase == "retreat" and op.retreat_way == 1
+    step = (op.sub.end - op.sub.start) * TRIAL_MASTER.scale
+    assert step[2] > 0.25 and np.linalg.norm(step[:2]) < 0.03
+    end = TRIAL_MASTER.slave_origin + TRIAL_MASTER.scale * op.sub.end
+    reach = np.linalg.norm(end - op._place_point())
+    assert reach == pytest.approx(np.hypot(*s.strategy.retreat), abs=0.05)
+
+
+def test_a_cup_seen_left_behind_while_transferring_is_grasped_again():
+    """Transferring with the cup seen standing away from the gripper (the grasp missed
+    it), the operator opens the gripper and goes for the cup where it is seen."""
+    s = dataclasses.replace(OperatorSettings(), frames=FrameSettings(enabled=False))
+    op = HumanOperator(s, Participant(0), 1, TRIAL_MASTER, _knowledge(), 0)
+    op.a, op.place, op.gripper = np.array([1.0, 0.0, 0.0]), np.array([0.9, 0.0, 0.4]), True
+    op.gripper_belief = np.array([0.9, 0.1, 0.5])
+    op.left_behind = np.array([0.9, 0.2, 0.4])
+    op._enter("transfer", 0.0)
+    op._move(_percept(1.0, np.zeros(3)), 1.0)
+    assert op.phase == "above" and not op.gripper and op.outcome.missed == 1
+    np.testing.assert_allclose(op.cup, op.left_behind)
+
+
+def test_feeling_the_table_mid_movement_stops_the_pen_there():
+    """Reaching down (touch-down, lower) the operator stops the pen where it feels the
+    table, a visuomotor delay before its next move, rather than pressing on to the
+    planned depth (pressing on tipped the cup); moving away from a contact it goes on."""
+    s = dataclasses.replace(OperatorSettings(), frames=FrameSettings(enabled=False))
+    for phase in ("touch-down", "lower"):
+        op = HumanOperator(s, Participant(0), 1, TRIAL_MASTER, _knowledge(), 0)
+        op.a, op.cup, op.place = np.array([1.0, 0.0, 0.0]), np.array([0.9, 0.2, 0.41]), np.zeros(3)
+        op.gripper_belief = op.expected_gripper()
+        op._enter(phase, 0.0)
+        op._plan(0.0, np.array([0.0, 0.0, -0.1]), 0.01, rotate=False)
+        mid = 0.5 * op.sub.t_end
+        op._move(_percept(mid, np.zeros(3)), mid)
+        assert op.sub is not None  # nothing felt: it moves on
+        op._move(_percept(mid, [0.0, 0.0, 1.0]), mid)
+        assert op.sub is None and op.ready == pytest.approx(mid + op.movement.delay)
+        assert op.phase == phase
+        op._plan(mid, np.array([0.0, 0.0, 0.1]), 0.01, rotate=False)
+        later = 0.5 * (mid + op.sub.t_end)
+        op._move(_percept(later, [0.0, 0.0, 1.0]), later)
+        assert op.sub is not None  # moving up, away from the table it rests on: on
+
+
+def _coming_down(s: OperatorSettings, height: float) -> HumanOperator:
+    """An operator coming down to its pre-grasp, the gripper believed at `height` [m],
+    that feels a push up."""
+    op = HumanOperator(s, Participant(0), 1, TRIAL_MASTER, _knowledge(), 0)
+    op.a, op.cup = np.array([1.0, 0.0, 0.0]), np.array([0.9, 0.2, 0.41])
+    op.place, op.judged_at = np.array([0.9, 0.0, 0.37]), np.array([0.8, 0.2, height])
+    op.gripper_belief = np.array([0.8, 0.2, height])
+    op._enter("pre-grasp", 0.0)
+    op._move(_percept(1.0, [0.0, 0.0, 1.0]), 1.0)
+    return op
+
+
+def test_coming_down_onto_the_cup_backs_off_and_looks_again():
+    """A push up felt while coming down to the pre-grasp, the gripper believed well above
+    the table, is the fingers on the cup's rim: the operator backs off along the
+    approach and up, aims its pre-grasp `step_in` further back and judges afresh; the
+    same push at the table's height is the table: it goes on to feel it."""
+    s = dataclasses.replace(OperatorSettings(), frames=FrameSettings(enabled=False))
+    st = s.strategy
+    assert _coming_down(s, 0.39).phase == "touch-down"
+    op = _coming_down(s, 0.48)
+    assert op.phase == "pre-grasp" and op.step_in == pytest.approx(-st.step_in)
+    back = (op.sub.end - op.sub.start) * TRIAL_MASTER.scale
+    np.testing.assert_allclose(back, [-s.touch.back_off, 0, 0.5 * st.clearance], atol=0.01)
+    there = TRIAL_MASTER.slave_origin + TRIAL_MASTER.scale * op.sub.end
+    np.testing.assert_allclose(op.judged_at, there)  # judged afresh where it goes

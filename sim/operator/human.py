@@ -107,6 +107,13 @@ class Outcome:
     thinking: float = 0.0
 
 
+def _opposes(force: np.ndarray, move: np.ndarray) -> bool:
+    """Does a felt force (3,) push back against a pen move (3,), within 60° of straight
+    against it (a contact ahead of the move, not one it slides along; 60°: our guess)?"""
+    n = float(np.linalg.norm(force) * np.linalg.norm(move))
+    return n > 0 and float(force @ move) < -0.5 * n
+
+
 class HumanOperator:
     """A simulated participant doing the pick-and-place (implements `sim.teleop.Operator`).
 
@@ -156,7 +163,7 @@ class HumanOperator:
         self.left_behind: np.ndarray | None = None
         self.gripper_seen = False
         self.cup: np.ndarray | None = None
-        self.place_samples: list[np.ndarray] = []
+        self.place_reading: tuple[CameraFrame, np.ndarray, float] | None = None
         self.place: np.ndarray | None = None
         self.a = np.array([1.0, 0.0, 0.0])
         self.held_z = 0.0
@@ -165,11 +172,12 @@ class HumanOperator:
         self.yaw_target = 0.0
         self.psi = 0.0
         self.moved = np.inf
-        self.judgement = self.perception.judgement(2)
+        self.judgement = self.perception.judgement(3)
         self.judged_at: np.ndarray | None = None
         self.approach_known = False
         self.step_in = 0.0
         self.at_edge = False
+        self.retreat_way = 0
         self._finished = False
         self._enter("couple", 0.0)
 
@@ -213,7 +221,7 @@ class HumanOperator:
         if frame is None:
             return
         self.psi = view_yaw(frame.T_base_cam)
-        if self.place is None:
+        if self.place_reading is None:
             self._look_for_place(frame)
         table_z = None if self.place is None else float(self.place[2])
         ahead = PALM_TO_TCP * self.heading()
@@ -236,15 +244,18 @@ class HumanOperator:
             else float(np.linalg.norm(self.gripper_belief - previous))
         )
         if self.gripper and self.phase in ("lift", "transfer", "lower"):
-            if self.phase == "lift":  # does the cup come up with the gripper?
-                c = self.perception.estimate(frame, "cup", z=self.judgement[1])
-                self.left_behind = (
-                    None if c is None else c.position - [0, 0, CUP_GRASP_BELOW_CENTRE]
-                )
-                if self.left_behind is not None and self.gripper_belief is not None:
-                    below = self.gripper_belief[2] - self.left_behind[2]
-                    if below < 0.5 * self.settings.strategy.lift:
-                        self.left_behind = None  # seen at the gripper: held
+            # does the cup come along? A held cup is seen at the gripper (or hidden by
+            # its fingers); one seen whole, away from the gripper, stayed behind
+            c = self.perception.estimate(frame, "cup", z=self.judgement[1])
+            self.left_behind = None if c is None else c.position - [0, 0, CUP_GRASP_BELOW_CENTRE]
+            if self.left_behind is not None and self.gripper_belief is not None:
+                lift = self.settings.strategy.lift
+                if self.phase == "lift":
+                    apart = self.gripper_belief[2] - self.left_behind[2] >= 0.5 * lift
+                else:
+                    apart = np.linalg.norm(self.gripper_belief - self.left_behind) >= lift
+                if not apart:
+                    self.left_behind = None  # seen at the gripper: held
             if self.gripper_belief is not None:
                 self.cup = self.gripper_belief.copy()
             return
@@ -257,17 +268,25 @@ class HumanOperator:
             self.cup = np.mean(self.cup_looks[-50:], axis=0)
 
     def _look_for_place(self, frame: CameraFrame) -> None:
-        p = self.perception.estimate(frame, "place")
-        if p is not None:
-            self.place_samples.append(p.position)
-        if len(self.place_samples) >= 5:
-            self.place = np.mean(self.place_samples, axis=0)
+        reading = self.perception.measure(frame, "place")
+        if reading is not None:
+            self.place_reading = (frame, *reading)
+            self._judge_place()
+
+    def _judge_place(self) -> None:
+        """Judge the place marker with this look's misjudgement (shared in part with the
+        gripper's and the cup's): the head does not move, so the operator knows where
+        the marker lies in the image from its first sight of it, before the cup covers
+        part of it, and judges the cup against it, both in one look."""
+        if self.place_reading is not None:
+            self.place = self.perception.judge(*self.place_reading, self.judgement[2]).position
 
     # -- deciding ------------------------------------------------------------
     def _enter(self, phase: str, now: float) -> None:
         self.phase = phase
         self.phase_moves = 0
         self.phase_start = now
+        self.retreat_way = 0
         self.outcome.phase_times[phase] = now
         self.outcome.events.append((now, phase))
 
@@ -368,15 +387,31 @@ class HumanOperator:
 
     def _move(self, percept: Percept, now: float) -> None:
         s, m = self.settings.strategy, self.movement
+        force = percept.master.force_m
+        touch = self.settings.touch
+        moving = self.sub is not None and now < self.sub.t_end
+        against = moving and _opposes(force, self.sub.end - self.sub.start)
+        if self.phase in ("pre-grasp", "touch-down", "lower") and against and felt(touch, force):
+            self.sub = None  # a contact felt ahead: stop pressing on, where the pen is
+            self.ready = now + m.delay
+            return
         if now < self.ready or self.gripper_belief is None:
             return
         if self.sub is not None and self.moved > s.settle and now < self.ready + 1.0:
             return
         phase = self.phase
-        force = percept.master.force_m
-        touch = self.settings.touch
         if phase == "lower" and pushed_down(touch, force):
             self._advance(now)
+            return
+        if phase == "pre-grasp" and pushed_down(touch, force):
+            rim = self.place[2] + 0.5 * self.scene.cup_size[1]
+            if self.gripper_belief[2] < rim:  # the table, lower than believed: feel it
+                self._advance(now)
+                return
+            self.step_in -= s.step_in  # coming down onto the cup's rim: back, look again
+            self.judged_at = None
+            up = np.array([0.0, 0.0, 0.5 * s.clearance])
+            self._plan(now, up - touch.back_off * self.a, m.tolerance, rotate=False)
             return
         if phase in ("pre-grasp", "touch-down", "touch-up") and pressed_down(touch, force):
             self.step_in = 0.0  # caught under the table's edge: back out, in from above
@@ -402,13 +437,15 @@ class HumanOperator:
                 return
             self._plan(now, back_off(touch, force, self.a), m.tolerance, rotate=False)
             return
+        held = phase in ("transfer", "lower") or (phase == "lift" and self.phase_moves)
+        if self.gripper and held and self.left_behind is not None:
+            self.outcome.missed += 1  # the cup stayed on the table: open, grasp again
+            self.gripper = False
+            self.cup, self.cup_looks = self.left_behind, [self.left_behind]
+            self._start_grasp(now)
+            return
         if phase in ("lift", "clear"):  # straight up by hand, not by eye
-            if self.phase_moves and phase == "lift" and self.left_behind is not None:
-                self.outcome.missed += 1  # the cup stayed on the table: open, grasp again
-                self.gripper = False
-                self.cup, self.cup_looks = self.left_behind, [self.left_behind]
-                self._start_grasp(now)
-            elif self.phase_moves:
+            if self.phase_moves:
                 self._advance(now)
             else:
                 rise = s.lift if phase == "lift" else 0.5 * s.clearance
@@ -418,9 +455,20 @@ class HumanOperator:
             self.at_edge = False  # the pen at its edge, the gripper short: come in nearer
             self.step_in = min(self.step_in + s.step_in, s.pre_grasp - s.fingers_clear)
             self.judged_at = None  # and look again
+        if phase == "retreat" and self.phase_moves and self.at_edge:
+            self.at_edge = False  # the pen meets its edge: retreat another way
+            self.retreat_way += 1
+            if self.retreat_way >= strat.RETREAT_WAYS:
+                self._advance(now)  # back as far as the pen goes
+                return
         near = ("above", "pre-grasp", "touch-down")
         cup = self.cup + self.step_in * self.a if phase in near else self.cup
-        goal = strat.target(s, phase, cup, self._place_point(), self.a)
+        if phase == "retreat":
+            goal = strat.retreat_target(
+                s, self.retreat_way, self._place_point(), self.gripper_belief, self.a
+            )
+        else:
+            goal = strat.target(s, phase, cup, self._place_point(), self.a)
         tol = m.tolerance if phase in ("enclose", "lower", "touch-down") else s.coarse
         err = goal - self.gripper_belief
         miss = float(np.linalg.norm(err))
@@ -430,9 +478,7 @@ class HumanOperator:
             across = float(np.linalg.norm(err - along * self.a))
             miss = max(across, abs(along) / s.finger_reach)
         done = miss <= tol and abs(self.yaw_target - self.yaw) <= m.yaw_tolerance
-        if done or (
-            phase == "retreat" and self.phase_moves and self.at_edge
-        ):  # back as far as the pen goes
+        if done:
             if phase == "touch-down":  # down as far as it meant, no table: in front of it
                 self.step_in += s.step_in
                 self._enter("pre-grasp", now)  # straight up first, clear of the edge
@@ -472,8 +518,9 @@ class HumanOperator:
         there = np.asarray(self.master.slave_origin) + self.master.scale * self.sub.end
         rejudge = self.settings.perception.rejudge
         if self.judged_at is None or np.linalg.norm(there - self.judged_at) > rejudge:
-            self.judgement = self.perception.judgement(2)
+            self.judgement = self.perception.judgement(3)
             self.judged_at = there
+            self._judge_place()
 
     def _advance(self, now: float) -> None:
         nxt = {
