@@ -145,11 +145,15 @@ def test_an_interrupted_recording_on_ray_keeps_its_closed_shards(ray, tmp_path):
     begun = [tmp_path / "run.partial" / f"shard_00{i}.partial" for i in (0, 1)]
 
     seen: list[float] = []
+    # One Ctrl-C: the timer keeps firing while the shards close (> 0.5 s under load),
+    # and a second KeyboardInterrupt would cut the wait short ("a shard was not closed").
+    raised: list[bool] = []
 
     def interrupt(signum, frame):
-        if all(p.exists() for p in begun):
+        if not raised and all(p.exists() for p in begun):
             seen.append(time.monotonic())
             if seen[-1] - seen[0] >= 2.0:  # both recording for 2 s
+                raised.append(True)
                 raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGALRM, interrupt)
