@@ -17,6 +17,14 @@ the tracking error the operator sees. Three strategies:
   gripper's yaw: where it stays more than `feel_yaw` behind the pen's (the wrist at
   its limit; the level-holding controller lets the yaw give way first) the swing
   turns back toward it, so the swing keeps to the yaws the arm reaches there.
+  With `revisit`, the last part of each session is a second phase: the operator
+  goes back to what its own log lacks. It logs where the pen has been while the arm
+  followed (no lag seen) and at which gripper yaw (the pen's less the yaw lag it
+  saw), on a grid of one line spacing and `revisit_yaw` bins; it then visits, nearest
+  first, each logged place at the yaws it has not had there but has had nearby
+  (between the lowest and highest yaw of the place and its neighbours), and gives a
+  place and yaw up where it sees a lag on the way. (Its log, not the truth of what
+  the arm reaches; the sessions do not share their logs.)
   Shards are sessions: shard j of J starts at line (j + ½)/J of pass j, its yaw
   from the seed (or, with `branch_every`, every so many shards at the low end of the
   range: the arm's other branch), so the same scenario, seed and shard count give
@@ -44,6 +52,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from scipy.ndimage import maximum_filter
 
 from itcm.errors import InvalidSetting
 from sim.master import MasterSettings, PenSamples
@@ -82,6 +91,13 @@ class SweepSettings:
             `arm_1` ≈ 2.1 rad), which reaches the yaws −125°…−5° that the other
             branch misses near the body on the right; the other shards start at a
             seeded yaw, as without it. A session stays on the branch it starts on.
+        others_high: `edge`, with `branch_every`: the other shards' seeded start yaw
+            lies in the upper half of the range (the usual branch): a seeded start
+            near the low end also brings the arm onto the right-hand branch, where
+            the session then stays (shards 2 and 7 of the thesis' sweep: README).
+        revisit: `edge`: share [0, 1) of each session's time spent in the second
+            phase, revisiting what its own log lacks (module docstring; 0: none).
+        revisit_yaw: [rad] yaw bin of that log (the map's rotation step π/8, SPEC.md).
     """
 
     strategy: Literal["edge", "raster", "random"] = "edge"
@@ -98,6 +114,9 @@ class SweepSettings:
     reaction: float = 0.2
     grab: float = 0.5
     branch_every: int = 0
+    others_high: bool = False
+    revisit: float = 0.0
+    revisit_yaw: float = math.pi / 8
 
     def __post_init__(self) -> None:
         positive = (self.line_spacing, self.speed, self.yaw_period, self.yaw_rate)
@@ -111,6 +130,11 @@ class SweepSettings:
             raise InvalidSetting(f"sweep seed must be ≥ 0, got {self.seed}")
         if self.branch_every < 0:
             raise InvalidSetting(f"sweep branch_every must be ≥ 0, got {self.branch_every}")
+        if not 0 <= self.revisit < 1 or self.revisit_yaw <= 0:
+            raise InvalidSetting(
+                f"sweep revisit must be in [0, 1) and revisit_yaw > 0: {self.revisit}, "
+                f"{self.revisit_yaw}"
+            )
 
 
 class Sweep:
@@ -276,6 +300,8 @@ class EdgeOperator(Session):
         self._x_to = self._x
         self._yaw = float(rng.uniform(self._yaw_lo, self._yaw_hi))
         self._dir_yaw = float(rng.choice([-1.0, 1.0]))
+        if s.branch_every and s.others_high:
+            self._yaw = (self._yaw + self._yaw_hi) / 2  # the seeded yaw, mapped up
         if s.branch_every and index % s.branch_every == 0:
             self._yaw, self._dir_yaw = self._yaw_lo, 1.0
         self._dir_y, self._dir_x = 1.0, 1.0
@@ -284,6 +310,18 @@ class EdgeOperator(Session):
         self._backing_since: float | None = None
         self._t = self.start
         self._previous = (self._t, self._x, self._y, self._yaw)
+        self._log = (
+            _YawLog(self._h[:2], self._spacing / 2, self._yaw_lo, self._yaw_hi, s.revisit_yaw)
+            if s.revisit
+            else None
+        )
+        length = sweep.duration / max(count, 1)  # [s] the shard's window
+        self._revisit_at = self.start + (1 - s.revisit) * length if s.revisit else math.inf
+        self._revisiting = self._followed = False
+        self._trail: list[tuple[float, float, float]] = []
+        self._target: tuple[int, int, int] | None = None
+        self._target_pose = (0.0, 0.0, 0.0)
+        self._target_since, self._arrived_at = 0.0, math.inf
 
     def _lines(self, k: int) -> np.ndarray:
         """Pen x [m] of pass k's lines: one spacing apart, offset by golden ratios."""
@@ -358,7 +396,17 @@ class EdgeOperator(Session):
 
     def _advance(self) -> None:
         """One state step of `_DT`."""
-        dt, h = self._DT, self._h
+        if self._revisiting:
+            self._approach(self._DT)
+        else:
+            self._sweep_step(self._DT)
+        self._t += self._DT
+        if self._log is not None:
+            self._trail.append((self._x, self._y, self._yaw))
+
+    def _sweep_step(self, dt: float) -> None:
+        """The first phase's step of dt [s]: along the lines, the yaw swinging."""
+        h = self._h
         if self._x != self._x_to:
             dx = self._x_to - self._x
             self._x = (
@@ -375,10 +423,70 @@ class EdgeOperator(Session):
         if not self._yaw_lo <= self._yaw <= self._yaw_hi:
             self._yaw = min(max(self._yaw, self._yaw_lo), self._yaw_hi)
             self._dir_yaw = -self._dir_yaw
-        self._t += dt
+
+    def _approach(self, dt: float) -> None:
+        """The second phase's step of dt [s]: straight toward the target, the yaw turning
+        to the target's; the arrival time is noted."""
+        if self._target is None:
+            return
+        x, y, yaw = self._target_pose
+        d, step = math.hypot(x - self._x, y - self._y), self._speed * dt
+        if d <= step:
+            self._x, self._y = x, y
+        else:
+            self._x += (x - self._x) / d * step
+            self._y += (y - self._y) / d * step
+        turn = self.sweep.settings.yaw_rate * dt
+        self._yaw = (
+            yaw
+            if abs(yaw - self._yaw) <= turn
+            else self._yaw + math.copysign(turn, yaw - self._yaw)
+        )
+        if (self._x, self._y, self._yaw) == self._target_pose and self._arrived_at == math.inf:
+            self._arrived_at = self._t + dt
+
+    def _log_trail(self, t: float, error: float, yaw_lag: float) -> None:
+        """Log the pen's states since the last look if the arm followed then and now,
+        at the gripper's yaw (the pen's less the lag seen now)."""
+        s = self.sweep.settings
+        followed = t >= self.start + s.grab and error <= s.feel_error
+        followed = followed and abs(yaw_lag) <= s.feel_yaw
+        if followed and self._followed and self._trail:
+            states = np.array(self._trail)
+            self._log.add(states[:, :2], states[:, 2] - yaw_lag)
+        self._followed, self._trail = followed, []
+
+    def _revisit(self, t: float) -> None:
+        """The second phase's look at t [s]: a target held for a reaction period, or
+        lagging for `settle`, is done; the next is the nearest (pen travel plus yaw
+        turn) that the log lacks. With none left the first phase resumes."""
+        s = self.sweep.settings
+        self._revisiting = True
+        if self._target is not None:
+            held = t >= self._arrived_at + s.reaction - 1e-9
+            lost = not self._followed and t >= self._target_since + s.settle - 1e-9
+            if held or lost:
+                self._log.tried[self._target] = True
+                self._target = None
+        if self._target is None:
+            missing = self._log.missing()
+            if not len(missing):
+                self._revisiting, self._revisit_at = False, math.inf
+                self._turn_pass()
+                return
+            x, y, yaw = self._log.pose(missing)
+            cost = np.hypot(x - self._x, y - self._y) / self._speed
+            k = int(np.argmin(cost + np.abs(yaw - self._yaw) / s.yaw_rate))
+            self._target = (int(missing[k, 0]), int(missing[k, 1]), int(missing[k, 2]))
+            self._target_pose = (float(x[k]), float(y[k]), float(yaw[k]))
+            self._target_since, self._arrived_at = t, math.inf
 
     def _pen(self, t: np.ndarray, error: float, yaw_lag: float) -> PenSamples:
-        if len(t):
+        if len(t) and self._log is not None:
+            self._log_trail(float(t[0]), error, yaw_lag)
+        if len(t) and float(t[0]) >= self._revisit_at:
+            self._revisit(float(t[0]))
+        elif len(t):
             self._feel(float(t[0]), error)
             if float(t[0]) >= self.start + self.sweep.settings.grab:
                 self._feel_yaw(yaw_lag)
@@ -395,6 +503,53 @@ class EdgeOperator(Session):
         rpy[:, 2] = np.interp(t, k[:, 0], k[:, 3])
         ones = np.ones(len(t), bool)
         return PenSamples(t=t, position=position, rpy=rpy, coupled=ones, gripper=~ones)
+
+
+class _YawLog:
+    """An edge operator's log: where the pen has been with the arm following, at which
+    gripper yaw. A grid (I, J, B) over the device's x/y, half a line spacing apart, and
+    the yaw bins whose centres (multiples of the bin) lie in the pen's yaw range. A
+    place has a yaw when it was logged within two steps (one line spacing, i.e. half a
+    map cell: what a map cell centred there would hold).
+
+    Args:
+        half: the device's half width in x and y (2,) [m].
+        spacing: the grid step [m] (pen metres).
+        yaw_lo, yaw_hi: the pen's yaw range [rad].
+        yaw_bin: the yaw bin [rad].
+    """
+
+    def __init__(
+        self, half: np.ndarray, spacing: float, yaw_lo: float, yaw_hi: float, yaw_bin: float
+    ) -> None:
+        self._half, self._spacing, self._bin = np.asarray(half, float), spacing, yaw_bin
+        self._b0 = math.ceil(yaw_lo / yaw_bin - 1e-9)
+        bins = math.floor(yaw_hi / yaw_bin + 1e-9) - self._b0 + 1
+        ni, nj = (np.round(2 * self._half / spacing).astype(int) + 1).tolist()
+        self.seen = np.zeros((ni, nj, bins), bool)
+        self.tried = np.zeros_like(self.seen)
+
+    def add(self, xy: np.ndarray, yaw: np.ndarray) -> None:
+        """Log pen positions (N, 2) [m] at gripper yaws (N,) [rad]."""
+        ij = np.round((xy + self._half) / self._spacing).astype(int)
+        ij = np.clip(ij, 0, np.array(self.seen.shape[:2]) - 1)
+        b = np.round(yaw / self._bin).astype(int) - self._b0
+        ok = (b >= 0) & (b < self.seen.shape[2])
+        self.seen[ij[ok, 0], ij[ok, 1], b[ok]] = True
+
+    def missing(self) -> np.ndarray:
+        """(K, 3) indices (i, j, bin) of logged places' yaws not had there (within two
+        steps), between yaws had there, and not yet tried."""
+        near = maximum_filter(self.seen, size=(5, 5, 1), mode="constant")
+        above = np.cumsum(near, axis=2) > 0
+        below = np.cumsum(near[:, :, ::-1], axis=2)[:, :, ::-1] > 0
+        place = self.seen.any(axis=2, keepdims=True)
+        return np.argwhere(above & below & place & ~near & ~self.tried)
+
+    def pose(self, index: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pen x, y [m] and yaw [rad] (each (K,)) of grid indices (K, 3)."""
+        xy = np.clip(index[:, :2] * self._spacing - self._half, -self._half, self._half)
+        return xy[:, 0], xy[:, 1], (index[:, 2] + self._b0) * self._bin
 
 
 class SweepOperator:

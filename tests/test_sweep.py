@@ -243,6 +243,10 @@ def test_sweep_settings_are_checked():
     with pytest.raises(InvalidSetting):
         SweepSettings(branch_every=-1)
     with pytest.raises(InvalidSetting):
+        SweepSettings(revisit=1.0)
+    with pytest.raises(InvalidSetting):
+        SweepSettings(revisit_yaw=0.0)
+    with pytest.raises(InvalidSetting):
         Sweep(MASTER, SweepSettings(), 0.0)
 
 
@@ -295,3 +299,83 @@ def _percept(T_m_pen, T_base_tcp):
 
     truth = Truth(T_base_tcp, None, np.zeros(17), goal_error=0.0)
     return Percept(0.0, MasterState(T_m_pen, True, False, np.zeros(3)), None, truth)
+
+
+def _holes(pen, start, end, half, spacing, yaw_bin=np.pi / 8):
+    """Yaw bins a place lacks (none within one line spacing, between yaws had there),
+    on a grid of half a spacing, from the pen's own samples in [start, end) [s] (no
+    lag: the gripper at the pen), counted with sets rather than arrays."""
+    keep = (pen["t"] >= start) & (pen["t"] < end)
+    ij = np.round((pen["position"][keep, :2] + half) / (spacing / 2)).astype(int)
+    b = np.round(pen["rpy"][keep, 2] / yaw_bin).astype(int)
+    had = {}
+    for (i, j), k in zip(map(tuple, ij), b, strict=True):
+        had.setdefault((i, j), set()).add(int(k))
+    count = 0
+    for i, j in had:
+        near = set().union(
+            *(had.get((i + di, j + dj), set()) for di in range(-2, 3) for dj in range(-2, 3))
+        )
+        count += sum(1 for k in range(min(near), max(near) + 1) if k not in near)
+    return count
+
+
+def test_the_revisiting_operator_goes_back_to_the_yaws_its_log_lacks():
+    """The arm lags for 0.5 s of every 1.7 s in the first phase: the operator logs
+    nothing while it lags and turns the swing back, which leaves yaws out along the
+    lines; the second phase, in free reach, goes back to them and fills more of them
+    than sweeping on would."""
+    seconds, share = 300.0, 0.3
+    switch = (1 - share) * seconds
+
+    def error_of(goals, pen):
+        return 0.1 if pen.t[-1] < switch and pen.t[-1] % 1.7 < 0.5 else 0.0
+
+    s = SweepSettings(speed=0.045, yaw_rate=2.5, revisit=share)
+    on = SweepSettings(speed=0.045, yaw_rate=2.5)
+    pen, _, _ = _run(Sweep(MASTER, s, seconds).session(0.0), seconds, error_of, rate=100.0)
+    ref, _, _ = _run(Sweep(MASTER, on, seconds).session(0.0), seconds, error_of, rate=100.0)
+    first = pen["t"] < switch
+    np.testing.assert_array_equal(pen["position"][first], ref["position"][first])  # as before
+    h, sp = MASTER.half_workspace[:2], s.line_spacing / MASTER.scale
+    lacked = _holes(pen, 0.0, switch, h, sp)
+    assert lacked > 50, lacked
+    revisited = _holes(pen, 0.0, seconds, h, sp)
+    swept_on = _holes(ref, 0.0, seconds, h, sp)
+    assert revisited < 0.2 * lacked and revisited < 0.5 * swept_on, (lacked, revisited, swept_on)
+    assert np.all(np.abs(pen["position"]) <= MASTER.half_workspace + 1e-12)
+    lo, hi = MASTER.yaw_limits
+    assert np.all((pen["rpy"][:, 2] >= lo) & (pen["rpy"][:, 2] <= hi))
+
+
+def test_the_revisiting_operator_gives_up_where_the_arm_lags():
+    """A disc of reach: a revisit target the arm lags toward is given up `settle`
+    after it was chosen, so the pen stays near the disc in the second phase too."""
+    s = SweepSettings(revisit=0.5)
+    centre, radius = np.array([0.45, 0.0]), 0.3
+
+    def error_of(goals, pen):
+        return float(max(0.0, np.linalg.norm(goals[-1, :2, 3] - centre) - radius))
+
+    pen, _, goals = _run(Sweep(MASTER, s, 600.0).session(0.0), 600.0, error_of, rate=50.0)
+    late = pen["t"] >= 300.0
+    beyond = np.linalg.norm(goals[late, :2, 3] - centre, axis=1) - radius
+    overshoot = s.feel_error + s.speed * (s.settle + 2 * s.reaction) + s.line_spacing
+    assert beyond.max() <= overshoot, beyond.max()
+    assert np.ptp(goals[late, 1, 3]) > radius  # it moved about, not stuck
+
+
+def test_with_others_high_the_other_shards_start_in_the_upper_half():
+    t = np.arange(0.0, 0.2, 1e-3)
+    base = SweepSettings(branch_every=4)
+    plain = Sweep(MASTER, base, 600.0)
+    high = Sweep(MASTER, dataclasses.replace(base, others_high=True), 600.0)
+    lo, hi = (y * 0.98 for y in MASTER.yaw_limits)
+    for j in range(8):
+        a, b = plain.session(0.0, j, 8).pen(t, 0.0), high.session(0.0, j, 8).pen(t, 0.0)
+        np.testing.assert_array_equal(a.position, b.position)
+        if j % 4:
+            assert b.rpy[0, 2] == pytest.approx((a.rpy[0, 2] + hi) / 2)
+            assert b.rpy[0, 2] >= (lo + hi) / 2
+        else:
+            np.testing.assert_array_equal(a.rpy, b.rpy)
