@@ -20,14 +20,17 @@ the tracking error the operator sees. Three strategies:
   With `revisit`, the last part of each session is a second phase: the operator
   goes back to what its own log lacks. It logs where the pen has been while the arm
   followed (no lag seen) and at which gripper yaw (the pen's less the yaw lag it
-  saw), on a grid of one line spacing and `revisit_yaw` bins; it then visits, nearest
-  first, each logged place at the yaws it has not had there but has had nearby
-  (between the lowest and highest yaw of the place and its neighbours), and gives a
-  place and yaw up where it sees a lag on the way. (Its log, not the truth of what
+  saw), on a grid of half a line spacing and `revisit_yaw` bins; a place has a yaw
+  when it was logged within one line spacing of it (what a map cell centred there
+  would hold). It then visits, nearest first (pen travel plus yaw turn), each logged
+  place at the yaws it lacks between the lowest and highest it has, holds each for a
+  reaction period, and gives a place and yaw up where it still sees a lag `settle`
+  after choosing it; with nothing left it sweeps on. (Its log, not the truth of what
   the arm reaches; the sessions do not share their logs.)
   Shards are sessions: shard j of J starts at line (j + ½)/J of pass j, its yaw
   from the seed (or, with `branch_every`, every so many shards at the low end of the
-  range: the arm's other branch), so the same scenario, seed and shard count give
+  range: the arm's other branch; with `others_high` the other shards' seeded yaw in
+  the upper half, the usual branch), so the same scenario, seed and shard count give
   the same recording.
 - `raster`: open loop, boustrophedon lines across the workspace width, the line
   spacing one map cell in slave metres; the yaw swings sinusoidally through its range while
