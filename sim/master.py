@@ -1,9 +1,9 @@
-"""The virtual master: a Geomagic-Touch-class pen, its static scaled mapping and log.
+"""The virtual master: a Geomagic-Touch-class pen, its scaled mapping, clutch and log.
 
 Frames: the pen pose `T_m_pen` is in the master's base frame `m` (x toward the
 operator's front, y to the left, z up; origin at the centre of the usable
-workspace). The mapping onto the slave goal in `base_footprint` is static (the
-same pen pose always gives the same goal):
+workspace). By default the mapping onto the slave goal in `base_footprint` is
+static (SPEC.md §2: the same pen pose always gives the same goal):
 
     p_goal = slave_origin + scale · p_pen,     R_goal = R_pen,
 
@@ -11,11 +11,21 @@ so the pen at the workspace centre and level commands the TCP at `slave_origin`,
 level and pointing forward. With the recording filter on (the thesis' proof of
 concept) the goal height is fixed at `filter_height`, roll and pitch at 0, and only
 yaw follows the pen.
+
+With `indexing` on, the coupling button is a clutch that re-indexes:
+
+    p_goal = slave_origin + offset + scale · p_pen,
+
+`offset` (3,) [m] starting at 0 (the first coupling maps as the static map does) and
+set at every later coupling to the held goal's position less the static map's, so
+the goal does not jump: uncouple, move the pen back, re-couple, and the slave goes
+on from where it held. The orientation stays absolute (R_goal = R_pen).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import itertools
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -39,6 +49,11 @@ class MasterSettings:
             in front of the shoulder (y 0.014 m), both sides of it.
         filter: apply the recording filter (fixed height, roll = pitch = 0).
         filter_height: goal TCP height [m] in `base_footprint` under the filter.
+        indexing: the coupling button re-indexes the position at every coupling after
+            the first (see the module's docstring); off, the static map of SPEC.md §2.
+            The thesis' device has a coupling button (SPEC.md §2) and does not say
+            whether it re-indexes; a clutch that re-indexes is ours (as the usual
+            indexing of a small master over a large slave workspace).
     """
 
     workspace: tuple[float, float, float] = (0.070, 0.160, 0.120)
@@ -48,6 +63,7 @@ class MasterSettings:
     slave_origin: tuple[float, float, float] = (0.42, 0.0, 0.60)
     filter: bool = True
     filter_height: float = 0.41
+    indexing: bool = False
 
     def __post_init__(self) -> None:
         if min(self.workspace) <= 0 or self.scale <= 0 or self.rate_hz <= 0:
@@ -96,6 +112,28 @@ class PenSamples:
         return T
 
 
+@dataclass(frozen=True)
+class Clutch:
+    """The master's indexing state, carried from one window of pen samples to the next.
+
+    Attributes:
+        offset: (3,) slave position [m] added to the static map's goal position.
+        coupled: the coupling button at the last sample.
+        has_coupled: a coupled sample was seen (the first coupling does not re-index).
+    """
+
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    coupled: bool = False
+    has_coupled: bool = False
+
+
+def _held(mapped: np.ndarray, coupled: np.ndarray, hold: np.ndarray) -> np.ndarray:
+    """Goals (N, 4, 4): the mapped goal (N, 4, 4) where `coupled` (N,), else the last
+    coupled one before it, else `hold` (4, 4)."""
+    last = np.maximum.accumulate(np.where(coupled, np.arange(len(coupled)), -1))
+    return np.where((last >= 0)[:, None, None], mapped[np.maximum(last, 0)], hold)
+
+
 class MasterDevice:
     """Clamps pen poses to the device's workspace and maps them to slave goals."""
 
@@ -116,10 +154,39 @@ class MasterDevice:
         the last coupled goal (or `hold` (4, 4), e.g. its current TCP pose, before the
         first coupled sample), so moving the pen uncoupled moves nothing.
         """
+        return _held(self.goal(pen.position, pen.rpy), pen.coupled, hold)
+
+    def map_window(
+        self, pen: PenSamples, hold: np.ndarray, clutch: Clutch
+    ) -> tuple[np.ndarray, Clutch]:
+        """Slave goals (N, 4, 4) of a window of pen samples, and the clutch state after it.
+
+        Without `indexing` these are `goals(pen, hold)` and `clutch` unchanged. With it,
+        each coupling after the first sets the offset so that the goal's position there
+        is the held goal's (`hold` (4, 4), the last goal before the window, or the goal
+        of the sample before); the goals in between are `goals`' with the offset added.
+        """
+        if not self.settings.indexing:
+            return self.goals(pen, hold), clutch
         mapped = self.goal(pen.position, pen.rpy)
-        last = np.maximum.accumulate(np.where(pen.coupled, np.arange(len(pen.t)), -1))
-        out = np.where((last >= 0)[:, None, None], mapped[np.maximum(last, 0)], hold)
-        return out
+        coupled = np.asarray(pen.coupled, bool)
+        n = len(coupled)
+        before = np.concatenate([[clutch.coupled], coupled[:-1]])
+        couplings = np.flatnonzero(coupled & ~before)
+        offset, has_coupled = np.array(clutch.offset, float), clutch.has_coupled
+        out = np.empty_like(mapped)
+        cuts = sorted({0, *couplings.tolist(), n})
+        for a, b in itertools.pairwise(cuts):
+            held = hold if a == 0 else out[a - 1]
+            if coupled[a] and not before[a]:
+                if has_coupled:
+                    offset = held[:3, 3] - mapped[a, :3, 3]
+                has_coupled = True
+            segment = mapped[a:b].copy()
+            segment[:, :3, 3] += offset
+            out[a:b] = _held(segment, coupled[a:b], held)
+        last = bool(coupled[-1]) if n else clutch.coupled
+        return out, Clutch(offset, last, has_coupled)
 
     def goal(self, position: np.ndarray, rpy: np.ndarray) -> np.ndarray:
         """Slave goals `T_base_goal` (N, 4, 4) of pen positions (N, 3) and angles (N, 3)."""

@@ -23,7 +23,7 @@ from typing import Protocol, Self
 import numpy as np
 
 from itcm.errors import InvalidSetting
-from sim.master import MasterDevice, PenSamples
+from sim.master import Clutch, MasterDevice, PenSamples
 from sim.physics import Physics
 from sim.scene import GRIPPER_CLOSED, GRIPPER_OPEN
 from sim.slave import Slave
@@ -168,6 +168,7 @@ class LoopState:
         goal: (4, 4) the last goal sent.
         periods: control periods run since the loop started.
         master: the master's state then.
+        clutch: the master's indexing state then.
     """
 
     physics: np.ndarray
@@ -176,6 +177,7 @@ class LoopState:
     goal: np.ndarray
     periods: int
     master: MasterState
+    clutch: Clutch
 
 
 class TeleopLoop:
@@ -186,7 +188,8 @@ class TeleopLoop:
     `start + (k + j / n) · dt` (period k, sample j of the n per period, dt the
     control period). The master maps the samples at the start of each period onto
     goals (clutch: uncoupled holds the last coupled goal, or the measured TCP pose at
-    the start), the gripper button commands the fingers, and the slave runs one
+    the start; with the master's `indexing`, a re-coupling goes on from the held
+    goal), the gripper button commands the fingers, and the slave runs one
     control period per goal; after each period every sink's `period(loop)` is
     called, the loop's state then being that period's (`periods`, `stamp_ns`,
     `goal`, `period_pen`, `window_end`).
@@ -223,6 +226,7 @@ class TeleopLoop:
         self.periods = 0
         self.hold = slave.controller.frame_pose()  # the controlled frame (TCP or wrist)
         self.goal = self.hold.copy()
+        self.clutch = Clutch()
         self.window_pen: PenSamples | None = None
         self.window_end = False
         self._k = 0  # period within the window
@@ -306,7 +310,7 @@ class TeleopLoop:
                 f"operator gave {pen.t.shape[0]} pen samples for {t.shape[0]} times"
             )
         at_control = pen.at(slice(None, None, per))
-        goals = self.master.goals(at_control, self.hold)
+        goals, self.clutch = self.master.map_window(at_control, self.hold, self.clutch)
         self.hold = goals[-1]
         self.window_pen = pen
         physics = self.physics
@@ -344,6 +348,7 @@ class TeleopLoop:
             goal=self.goal.copy(),
             periods=self.periods,
             master=self._pen,
+            clutch=self.clutch,
         )
 
     def restore(self, state: LoopState) -> None:
@@ -351,7 +356,7 @@ class TeleopLoop:
         self.physics.set_state(state.physics)
         self.slave.controller.configuration.update(state.controller_q.copy())
         self.hold, self.goal = state.hold.copy(), state.goal.copy()
-        self.periods, self._pen = state.periods, state.master
+        self.periods, self._pen, self.clutch = state.periods, state.master, state.clutch
 
     # -- sinks -------------------------------------------------------------------
     def close(self) -> None:
