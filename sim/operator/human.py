@@ -8,7 +8,9 @@ submovement toward the phase's target through its mental rotation. It never read
 `Percept.truth`.
 
 Frames: beliefs and targets in `base_footprint`; the pen in the master frame,
-whose axes are those of `base_footprint` (the static mapping of `sim.master`).
+whose axes are those of `base_footprint` (the mapping of `sim.master`, with the
+offset of its indexing clutch when that is on: the operator knows it from its own
+clutches).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from sim.operator.touch import (
     pressed_down,
     pushed_down,
 )
-from sim.operator.workspace import WorkspaceSettings, limit_move
+from sim.operator.workspace import WorkspaceSettings, limit_move, recentre
 from sim.teleop import CameraFrame, Percept
 
 CUP_GRASP_BELOW_CENTRE = 0.005
@@ -92,7 +94,8 @@ class Outcome:
         corrections: re-grasps done after a check; missed: grasps the cup did not
             come up with (seen on the table after the lift: grasped again); pushes:
             pushes felt on the cup; edge_hits: planned pen moves cut at the workspace
-            edge; submovements: count.
+            edge; clutches: uncouple–re-centre–re-couple strokes (with the master's
+            indexing); submovements: count (not those of re-centring).
         thinking: total mental-rotation time [s].
     """
 
@@ -103,6 +106,7 @@ class Outcome:
     missed: int = 0
     pushes: int = 0
     edge_hits: int = 0
+    clutches: int = 0
     submovements: int = 0
     thinking: float = 0.0
 
@@ -178,6 +182,10 @@ class HumanOperator:
         self.step_in = 0.0
         self.at_edge = False
         self.retreat_way = 0
+        self.offset = np.zeros(3)
+        self.rest: np.ndarray | None = None
+        self.clutch_step: str | None = None
+        self.clutch_from = np.zeros(3)
         self._finished = False
         self._enter("couple", 0.0)
 
@@ -209,8 +217,13 @@ class HumanOperator:
     # -- perceiving ----------------------------------------------------------
     def expected_gripper(self) -> np.ndarray:
         """Where the operator expects the TCP [m] in `base_footprint`: its pen through
-        the master's static mapping (what it was told)."""
-        return np.asarray(self.master.slave_origin) + self.master.scale * self.pen
+        the master's mapping (what it was told, and the offset of its clutches)."""
+        return self.slave_of(self.pen)
+
+    def slave_of(self, pen: np.ndarray) -> np.ndarray:
+        """The slave position (3,) [m] a pen position (3,) [m] maps to, as the operator
+        knows the mapping."""
+        return np.asarray(self.master.slave_origin) + self.offset + self.master.scale * pen
 
     def heading(self) -> np.ndarray:
         """The gripper's level x axis (3,) as the pen's yaw tells it."""
@@ -301,6 +314,8 @@ class HumanOperator:
         if now - self.phase_start > s.phase_timeout:
             self._give_up(f"stuck in {self.phase} for {s.phase_timeout:.0f} s")
             return
+        if self.rest is not None and self._clutch(now):
+            return
         phase = self.phase
         if phase == "couple":
             if self.sub is None:
@@ -331,7 +346,7 @@ class HumanOperator:
     def _raise_pen(self, now: float) -> None:
         """Move the pen, uncoupled, to where it maps onto the strategy's `couple_at`."""
         s = self.settings.strategy
-        goal = (np.asarray(s.couple_at) - np.asarray(self.master.slave_origin)) / self.master.scale
+        goal = (np.asarray(s.couple_at) - self.slave_of(np.zeros(3))) / self.master.scale
         delta, _ = limit_move(
             self.settings.workspace,
             np.asarray(self.master.workspace) / 2,
@@ -500,7 +515,9 @@ class HumanOperator:
             d / self.master.scale,
         )
         self.outcome.edge_hits += int(cut)
-        self.at_edge = cut
+        indexing = self.master.indexing
+        self.at_edge = cut and not indexing
+        self.rest = d / self.master.scale - delta if cut and indexing else None
         self.sub = submovement(
             self.movement,
             now + think,
@@ -515,12 +532,49 @@ class HumanOperator:
         self.outcome.submovements += 1
         self.phase_moves += 1
         self.ready = self.sub.t_end + self.movement.delay
-        there = np.asarray(self.master.slave_origin) + self.master.scale * self.sub.end
+        there = self.slave_of(self.sub.end)
         rejudge = self.settings.perception.rejudge
         if self.judged_at is None or np.linalg.norm(there - self.judged_at) > rejudge:
             self.judgement = self.perception.judgement(3)
             self.judged_at = there
             self._judge_place()
+
+    def _clutch(self, now: float) -> bool:
+        """The clutch after a stroke cut at the edge (`rest`: the pen move left [m]):
+        when the stroke has ended, release the coupling button (`press` s), move the pen
+        back toward the centre (`recentre`, a submovement at the free moves' tolerance)
+        while the slave holds, press the button again (`press` s) and look before the
+        next move (the visuomotor delay). Returns whether the clutch took this update
+        (False while the stroke runs, so a contact felt on it stops it as any move)."""
+        w, scale = self.settings.workspace, self.master.scale
+        half = np.asarray(self.master.workspace) / 2
+        if self.clutch_step is None:
+            if self.sub is None:  # the stroke stopped on a contact: no clutch
+                self.rest = None
+                return False
+            if now < self.sub.t_end:
+                return False
+            self.clutch_step, self.ready = "uncouple", self.sub.t_end + w.press
+        if now < self.ready:
+            return True
+        if self.clutch_step == "uncouple":
+            self.coupled = False
+            self.clutch_from = np.clip(self.pen, -half, half)
+            back = recentre(w, half, self.rest) - self.pen
+            coarse = self.settings.strategy.coarse
+            self.sub = submovement(
+                self.movement, now, self.pen, back, self.yaw, 0.0, scale, coarse, self.rng
+            )
+            self.outcome.clutches += 1
+            self.clutch_step, self.ready = "re-centre", self.sub.t_end + w.press
+            return True
+        self.coupled = True  # the goal goes on from where it held
+        shift = np.clip(self.pen, -half, half) - self.clutch_from
+        self.offset = self.offset - scale * shift
+        self.enclose_pen_z += float(shift[2])  # the felt table's height, at the pen
+        self.rest, self.clutch_step = None, None
+        self.ready = now + self.movement.delay
+        return True
 
     def _advance(self, now: float) -> None:
         nxt = {

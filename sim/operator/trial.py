@@ -230,8 +230,8 @@ def run_trial(
     Returns:
         The trial's record (JSON-ready): success, failure, tct [s], the cup's final
         distance to the place circle's centre [m], phase times [s], the operator's
-        counts, the pose and the simulated time [s] (no wall time: the same seed
-        gives the same record).
+        counts (with the master's indexing, `clutches` too), the pose and the simulated
+        time [s] (no wall time: the same seed gives the same record).
     """
     scene = resolve_pose(pose, scenario)
     own = physics is None
@@ -296,7 +296,7 @@ def run_trial(
     failure, tct = verdict(
         scenario.trial, failure, upright, distance, judge.tct_end, out.phase_times.get("watch")
     )
-    return {
+    record = {
         "success": failure is None,
         "failure": failure,
         "tct_s": tct,
@@ -316,3 +316,6 @@ def run_trial(
         "metrics": metrics.summary(),
         "sim_seconds": sim_seconds,
     }
+    if scenario.master.indexing:  # (without, the record stays as it was before indexing)
+        record["clutches"] = out.clutches
+    return record

@@ -1,11 +1,14 @@
 """The pen's workspace: the operator keeps the pen inside the device's reach.
 
 Model: the Touch-class volume of `sim.master.MasterSettings.workspace`. A planned
-pen move that would leave it (less a `margin`) stops at its edge. Re-centring by
-a clutch (uncouple, move back, re-couple) needs a master that keeps the slave's
-offset across a clutch; `sim.master.MasterDevice` maps the pen absolutely (the
-same pen pose, the same goal), so there a target beyond the edge stays out of the
-operator's reach, and the operator counts the edge hits.
+pen move that would leave it (less a `margin`) stops at its edge. With the master's
+`indexing` on (a clutch that re-indexes, `sim.master`), the operator then clutches:
+at the edge it releases the coupling button, moves the pen back toward the centre
+(`recentre`) while the slave holds, presses the button again and goes on, each
+stroke and each re-centring a submovement and each button change `press` seconds.
+With the static map (the default, SPEC.md §2: the same pen pose, the same goal) a
+clutch cannot re-centre, a target beyond the edge stays out of the operator's
+reach, and the operator counts the edge hits.
 """
 
 from __future__ import annotations
@@ -23,13 +26,27 @@ class WorkspaceSettings:
 
     Attributes:
         margin: distance [m] kept from the device's edge (5 mm: our guess).
+        press: time [s] to release or to press the coupling button in a clutch (0.1 s:
+            the keystroke-level model's press or release of a mouse button, Kieras
+            2001 after Card, Moran & Newell 1983; our guess for the pen's button:
+            OPERATOR-MODELS.md gives no figure).
     """
 
     margin: float = 0.005
+    press: float = 0.1
 
     def __post_init__(self) -> None:
-        if self.margin < 0:
-            raise InvalidSetting(f"workspace margin must be ≥ 0, got {self.margin}")
+        if self.margin < 0 or self.press < 0:
+            raise InvalidSetting(f"workspace margin and press must be ≥ 0: {self}")
+
+
+def recentre(settings: WorkspaceSettings, half: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """Where (3,) [m] the operator moves the pen, uncoupled, for the `rest` (3,) [m] of a
+    pen move cut at the edge: to where that rest is centred on the workspace's centre,
+    −rest/2, held inside the box ±(`half` (3,) − margin) [m] (a rest longer than the
+    box then needs another stroke)."""
+    inner = np.maximum(np.asarray(half) - settings.margin, 0.0)
+    return np.clip(-0.5 * np.asarray(rest, float), -inner, inner)
 
 
 def limit_move(
