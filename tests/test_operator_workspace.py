@@ -99,6 +99,7 @@ def test_a_target_beyond_the_pen_is_reached_by_clutch_strokes():
     strokes = np.ceil((distance - TRIAL_MASTER.scale * inner) / (2 * TRIAL_MASTER.scale * inner))
     assert op.phase == "lower"  # the transfer's target reached
     assert np.linalg.norm(goals[-1] - target) <= op.settings.strategy.coarse
+    np.testing.assert_allclose(op.expected_gripper(), goals[-1], atol=1e-9)  # knows its offset
     assert strokes == 2 and strokes <= op.outcome.clutches <= strokes + 2
     toggles = np.diff(coupled.astype(int))
     assert (toggles == -1).sum() == (toggles == 1).sum() == op.outcome.clutches
