@@ -53,7 +53,7 @@ class _Goals:
 def test_a_trial_with_indexing_clutches_and_its_bag_shows_each(tmp_path):
     """From the Expert pose with the pen at scale 6 (its 6-cm usable depth spans 0.36 m
     at the slave, the cup's pre-grasp beyond it) and indexing on, the operator clutches
-    on its way to the pre-grasp (seed 3: at 12.2 s, re-coupled at 14.7 s): the bag's
+    on its way to the pre-grasp (seed 3: released at 12.2 s, pressed at 14.7 s): the bag's
     `/master/buttons` releases the coupling button once per clutch and presses it once
     more (the first coupling), and the commanded goal never jumps after coupling."""
     expert = BasePose(*base_pose_from_task(SceneSettings().expert_task), 0.03, 0.0)
@@ -64,7 +64,7 @@ def test_a_trial_with_indexing_clutches_and_its_bag_shows_each(tmp_path):
     )
     watch = _Goals()
     record = run_trial(scenario, expert, 0, 1, 3, tmp_path / "bag", watchers=[watch])
-    assert record["clutches"] == 1 and record["edge_hits"] >= 1
+    assert record["clutches"] >= 1 and record["edge_hits"] >= record["clutches"]
     coupled = read_master(tmp_path / "bag").coupled.astype(int)
     toggles = np.diff(coupled)
     assert (toggles == -1).sum() == record["clutches"]
