@@ -17,12 +17,9 @@ import argparse
 import os
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-from bench_experiment import make_map
-
-from itcm.cli import main
+from bench_experiment import make_map, timed_experiment
 
 
 def run() -> int:
@@ -38,27 +35,7 @@ def run() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         map_path = args.map or str(make_map(Path(tmp)))
         out = Path(args.out or Path(tmp) / "ablations")
-        wall = time.perf_counter()
-        code = main(
-            [
-                "experiment",
-                "--map",
-                map_path,
-                "--out",
-                str(out),
-                "--ablations",
-                "--workers",
-                args.workers,
-                "--participants",
-                args.participants,
-                "--practice",
-                args.practice,
-                "--reps",
-                args.reps,
-                "--quiet",
-            ]
-        )
-        wall = time.perf_counter() - wall
+        code, wall = timed_experiment(map_path, out, args, "--ablations", "--quiet")
         if code != 0:
             return code
         print((out / "ablations.md").read_text())

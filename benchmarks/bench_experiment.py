@@ -31,6 +31,18 @@ def make_map(folder: Path) -> Path:
     return built
 
 
+def timed_experiment(
+    map_path: str, out: Path, args: argparse.Namespace, *extra: str
+) -> tuple[int, float]:
+    """`itcm experiment` on `map_path` into `out` at the size of `args` (workers,
+    participants, practice, reps) with `extra` flags: its exit code and wall time [s]."""
+    wall = time.perf_counter()
+    size = ["--workers", args.workers, "--participants", args.participants]
+    size += ["--practice", args.practice, "--reps", args.reps]
+    code = main(["experiment", "--map", map_path, "--out", str(out), *extra, *size])
+    return code, time.perf_counter() - wall
+
+
 def run() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--map", help="ITCM to plan the conditions on (default: record and build)")
@@ -43,26 +55,7 @@ def run() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         map_path = args.map or str(make_map(Path(tmp)))
         out = Path(args.out or Path(tmp) / "experiment")
-        wall = time.perf_counter()
-        code = main(
-            [
-                "experiment",
-                "--map",
-                map_path,
-                "--out",
-                str(out),
-                "--workers",
-                args.workers,
-                "--participants",
-                args.participants,
-                "--practice",
-                args.practice,
-                "--reps",
-                args.reps,
-                "--no-films",
-            ]
-        )
-        wall = time.perf_counter() - wall
+        code, wall = timed_experiment(map_path, out, args, "--no-films")
         if code != 0:
             return code
         table = out / "table.md"
