@@ -13,24 +13,16 @@ Exits non-zero when the run fails (there is no time target).
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import tempfile
 from pathlib import Path
 
-from bench_experiment import make_map, timed_experiment
+from bench_experiment import make_map, size_parser, timed_experiment
 
 
 def run() -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--map", help="ITCM to plan the conditions on (default: record and build)")
-    p.add_argument("--out", help="folder of the four experiments (default: a temporary one)")
-    p.add_argument("--workers", default="2")
-    p.add_argument("--participants", default="6")
-    p.add_argument("--practice", default="2")
-    p.add_argument("--reps", default="3")
-    args = p.parse_args()
+    args = size_parser(__doc__, "folder of the four experiments", practice=2, reps=3).parse_args()
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     with tempfile.TemporaryDirectory() as tmp:
         map_path = args.map or str(make_map(Path(tmp)))

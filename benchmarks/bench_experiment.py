@@ -43,15 +43,20 @@ def timed_experiment(
     return code, time.perf_counter() - wall
 
 
-def run() -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def size_parser(doc: str, out: str, practice: int, reps: int) -> argparse.ArgumentParser:
+    """The flags of an experiment benchmark: the map, the `out` folder, workers and the
+    protocol's size (6 participants, `practice` and `reps` per condition by default)."""
+    p = argparse.ArgumentParser(description=doc.splitlines()[0])
     p.add_argument("--map", help="ITCM to plan the conditions on (default: record and build)")
-    p.add_argument("--out", help="experiment folder (default: a temporary one)")
-    p.add_argument("--workers", default="2")
-    p.add_argument("--participants", default="6")
-    p.add_argument("--practice", default="7")
-    p.add_argument("--reps", default="7")
-    args = p.parse_args()
+    p.add_argument("--out", help=f"{out} (default: a temporary one)")
+    sizes = {"workers": 2, "participants": 6, "practice": practice, "reps": reps}
+    for flag, default in sizes.items():
+        p.add_argument(f"--{flag}", default=str(default))
+    return p
+
+
+def run() -> int:
+    args = size_parser(__doc__, "experiment folder", practice=7, reps=7).parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         map_path = args.map or str(make_map(Path(tmp)))
         out = Path(args.out or Path(tmp) / "experiment")
