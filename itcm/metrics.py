@@ -39,7 +39,7 @@ from scipy.spatial.transform import Rotation
 
 from itcm.bags import MASTER_BUTTONS_TOPIC, MASTER_POSE_TOPIC, POSE_TYPE
 from itcm.errors import InvalidRecording, InvalidSetting
-from itcm.recording import load_recording
+from itcm.recording import cdr_order, header_stamps, load_recording
 from itcm.robot import TCP_FRAME, TiagoKinematics
 
 _NS_PER_S = 1_000_000_000
@@ -256,7 +256,8 @@ def _decode(
     kept = np.array(_values(first))
     tail = 8 * kept.size if conn.msgtype == POSE_TYPE else 4 * kept.size
     length = len(raws[0])
-    cdr = raws[0][:1] == b"\x00" and raws[0][1:2] in (b"\x00", b"\x01") and tail <= length - 12
+    order = cdr_order(raws[0])
+    cdr = order is not None and tail <= length - 12
     data = np.zeros((0, length), np.uint8)
     if cdr and all(len(r) == length for r in raws):
         data = np.frombuffer(b"".join(raws), np.uint8).reshape(-1, length)
@@ -277,10 +278,7 @@ def _decode(
             )
         width = 7 if conn.msgtype == POSE_TYPE else 2
         return np.where(head != 0, head, times), np.array([v[:width] for v in values], float)
-    order = "<" if raws[0][1] == 1 else ">"
-    stamp = data[:, 4:12].copy()
-    sec = stamp[:, :4].view(order + "i4")[:, 0].astype(np.int64)
-    head = sec * _NS_PER_S + stamp[:, 4:].view(order + "u4")[:, 0].astype(np.int64)
+    head = header_stamps(data, order)
     kind = order + ("f8" if conn.msgtype == POSE_TYPE else "i4")
     values = data[:, length - tail :].copy().view(kind).astype(float)
     if not np.array_equal(values[0], kept):

@@ -251,6 +251,23 @@ class _Messages:
         return out
 
 
+def cdr_order(raw: bytes) -> str | None:
+    """The numpy byte order ("<" or ">") of a ROS 2 CDR message, from its 4-byte
+    encapsulation header (byte 1: 1 little-, 0 big-endian); None if it has none."""
+    if raw[:1] == b"\x00" and raw[1:2] in (b"\x00", b"\x01"):
+        return "<" if raw[1] == 1 else ">"
+    return None
+
+
+def header_stamps(data: np.ndarray, order: str, sec: str = "i4") -> np.ndarray:
+    """Header stamps (N,) [ns] of N serialised messages, the rows of `data` (N, length)
+    uint8: the stamp's sec (`sec`: "i4" in ROS 2, "u4" in ROS 1) and nanosec (uint32) at
+    bytes 4 and 8 (after CDR's encapsulation header, or ROS 1's seq), in byte `order`."""
+    head = data[:, 4:12].copy()
+    seconds = head[:, :4].view(order + sec)[:, 0].astype(np.int64)
+    return seconds * _NS_PER_S + head[:, 4:].view(order + "u4")[:, 0].astype(np.int64)
+
+
 class _Layout(NamedTuple):
     """Where a serialised JointState keeps its fields (byte offsets into the message)."""
 
@@ -269,11 +286,8 @@ def _layout(raw: bytes, ros1: bool) -> _Layout:
     trailing NUL counted in their length. ROS 1: little-endian, no alignment, no NUL,
     a `seq` before the stamp. In both the stamp's sec and nanosec lie at bytes 4 and 8.
     """
-    if ros1:
-        order, start = "<", 4
-    elif raw[:1] == b"\x00" and raw[1:2] in (b"\x00", b"\x01"):
-        order, start = ("<" if raw[1] == 1 else ">"), 4
-    else:
+    order, start = "<" if ros1 else cdr_order(raw), 4
+    if order is None:
         raise InvalidRecording(f"not a CDR message (encapsulation {bytes(raw[:4])!r})")
     u32 = struct.Struct(order + "I")
 
@@ -343,14 +357,12 @@ def _decode(
                     f"message {int(rows[0])} has {len(layout.names)} joint names "
                     f"but {layout.count} positions"
                 )
-            head = group[:, 4:12].copy()
-            sec = head[:, :4].view(layout.order + ("u4" if ros1 else "i4"))[:, 0]
-            nanosec = head[:, 4:].view(layout.order + "u4")[:, 0]
+            group_stamps = header_stamps(group, layout.order, "u4" if ros1 else "i4")
             end = layout.positions + 8 * layout.count
             block = group[:, layout.positions : end].copy().view(layout.order + "f8")
             out, rows, data = rows[same], rows[~same], data[~same]
             keys[out] = key
-            stamps[out] = sec.astype(np.int64) * _NS_PER_S + nanosec.astype(np.int64)
+            stamps[out] = group_stamps
             offsets[out] = used + np.arange(len(out)) * layout.count
             used += block.size
             blocks.append(block.ravel())
