@@ -101,3 +101,15 @@ def test_the_command_runs_every_variant_and_writes_their_table(tmp_path, capsys)
     assert [line.split(" | ")[0] for line in table if line.startswith("| ") and " [" in line] == [
         f"| {v}" for v in variants for _ in TABLE_METRICS
     ]
+
+
+def test_ablations_into_a_folder_of_other_files_are_refused_and_keep_them(tmp_path, capsys):
+    out = tmp_path / "abl"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine\n")
+    scenario = tiny_scenario(tmp_path)
+    args = ["experiment", str(scenario), "--map", str(ring_map_file(tmp_path))]
+    assert main([*args, "--out", str(out), "--ablations", "--participants", "1", "--quiet"]) == 2
+    assert "not an earlier ablations folder" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+    assert (out / "notes.txt").read_text() == "mine\n"

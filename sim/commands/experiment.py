@@ -16,6 +16,7 @@ import hashlib
 import time
 from pathlib import Path
 
+from itcm import outputs
 from itcm.commands import flags
 from itcm.errors import InvalidSetting
 from itcm.mapfile import load_map
@@ -23,7 +24,14 @@ from itcm.scenario import settings, table
 from itcm.settings import from_dict
 from itcm.stats import CONDITIONS
 from sim.commands.trial import trial_scenario
-from sim.experiment.ablations import ABLATIONS, FULL, ablate, write_ablation_table
+from sim.experiment.ablations import (
+    ABLATIONS,
+    ABLATIONS_FOLDER,
+    FULL,
+    TABLE_FILE,
+    ablate,
+    write_ablation_table,
+)
 from sim.experiment.conditions import pipeline_conditions
 from sim.experiment.films import film_condition, film_record, plot_poses
 from sim.experiment.protocol import ProtocolSettings
@@ -99,11 +107,13 @@ def _experiment(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.ablations:
         variants = [FULL, *ABLATIONS]
-        for v in variants:
-            outcome, wall = run_variant(args, out / v, v, films=False)
-            print(_summary(out / v, outcome, wall))
-        write_ablation_table([(v, out / v / "trials.csv") for v in variants], out / "ablations.md")
-        print(f"ablations → {out / 'ablations.md'}")
+        table_path = out / TABLE_FILE
+        with outputs.claimed([(out, ABLATIONS_FOLDER)], overwrite=True):
+            for v in variants:
+                outcome, wall = run_variant(args, out / v, v, films=False)
+                print(_summary(out / v, outcome, wall))
+            write_ablation_table([(v, out / v / "trials.csv") for v in variants], table_path)
+        print(f"ablations → {table_path}")
         return 0
     outcome, wall = run_variant(args, out, args.ablation, films=not args.no_films)
     print(_summary(out, outcome, wall))

@@ -5,14 +5,15 @@ to see which mechanism drives each difference between the conditions.
   onto the pen perfectly, no mental-rotation time).
 - "perception": no perception error (`PerceptionSettings.across_sd` and `along_sd`
   0: what is seen is seen where it is; what is hidden stays hidden).
-- "workspace": no pen-workspace edge, the limit that clutching would lift. Our
-  master maps the pen absolutely and the operator has no clutch
-  (`sim.operator.workspace`), so "clutching off" has nothing to switch off; the
-  workspace made `WORKSPACE_FACTOR` times larger is what perfect clutching would
-  give (a target beyond the edge becomes reachable).
+- "workspace": no pen-workspace edge, the limit that clutching would lift. By
+  default our master maps the pen absolutely and the operator does not clutch (it
+  re-indexes only with `[master] indexing`, `sim.operator.workspace`), so "clutching
+  off" has nothing to switch off; the workspace made `WORKSPACE_FACTOR` times larger
+  is what perfect clutching would give (a target beyond the edge becomes reachable).
 
 DIR/ablations.md: per variant (the full model first) and metric the mean of the
-participant means per condition, the ANOVA's p and H1's p.
+participant means per condition, the ANOVA's p and H1's p. DIR holds only the
+variants' experiment folders and that table (`ABLATIONS_FOLDER`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
 
+from itcm import outputs
 from itcm.atomic import atomic_path
 from itcm.errors import InvalidSetting, ItcmError
 from itcm.report import REPORT_METRICS, read_trials
@@ -33,6 +35,23 @@ WORKSPACE_FACTOR = 10.0
 """The pen's workspace is this many times larger in the "workspace" ablation (ours:
 big enough that no target of the task lies beyond it)."""
 TABLE_METRICS = ("tct", "csa", "cst", "sal")
+TABLE_FILE = "ablations.md"
+
+
+def _ablations_folder(path: Path) -> str | None:
+    """None if `path` is a folder of an earlier (or interrupted) `--ablations` run:
+    nothing in it but the variants' folders and the table."""
+    if not path.is_dir():
+        return "it is a file"
+    known = {FULL, *ABLATIONS, TABLE_FILE}
+    other = sorted(p.name for p in path.iterdir() if p.name not in known)
+    if other:
+        return f"it holds {other[:3]}, not only the variants' folders and {TABLE_FILE}"
+    return None
+
+
+ABLATIONS_FOLDER = outputs.OutputKind("ablations folder", (), _ablations_folder)
+"""`--ablations`' DIR; a rerun into it resumes each variant (`sim.experiment.runner`)."""
 _TITLE = "# Ablations: one operator model part off at a time"
 
 
