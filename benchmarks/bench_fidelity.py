@@ -21,7 +21,8 @@ thesis' 53 min 17 s of `scenarios/workspace_sweep.toml`), or reads one given wit
 Samples past a joint limit by over 1 mrad are counted and left out; the deepest is
 printed, and a recording `itcm build` would refuse (past its `limit_tolerance`) is a
 missed target. Exits non-zero when a target is missed. Run:
-`.venv/bin/python benchmarks/bench_fidelity.py [--thesis] [--bags DIR] [--skip-reach]`.
+`.venv/bin/python benchmarks/bench_fidelity.py [--thesis [--scenario TOML]] [--bags DIR]
+[--skip-reach]`.
 """
 
 from __future__ import annotations
@@ -102,6 +103,7 @@ def coverage(
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--thesis", action="store_true", help="the 53 min 17 s sweep")
+    parser.add_argument("--scenario", default=SCENARIO, help="with --thesis: this scenario")
     parser.add_argument("--minutes", type=float, default=4.0, help="else this many minutes")
     parser.add_argument("--shards", type=int, default=2)
     parser.add_argument("--bags", type=Path, help="read this recording instead of recording")
@@ -110,7 +112,7 @@ def main() -> int:
     parser.add_argument("--region", help="the reachable region saved by reach.py --save")
     args = parser.parse_args()
     settings = (
-        record_settings(SCENARIO)
+        record_settings(args.scenario)
         if args.thesis
         else record_settings(None, minutes=args.minutes, shards=args.shards, master_log=False)
     )
