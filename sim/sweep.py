@@ -26,7 +26,8 @@ the tracking error the operator sees. Three strategies:
   place at the yaws it lacks between the lowest and highest it has, holds each for a
   reaction period, and gives a place and yaw up where it still sees a lag `settle`
   after choosing it; with nothing left it sweeps on. (Its log, not the truth of what
-  the arm reaches.) The shards run in parallel and do not share their logs; with
+  the arm reaches; with `log_gripper` the log is where it saw the gripper, at every
+  look.) The shards run in parallel and do not share their logs; with
   `final_shards` the last shards are the session's final stage instead: they begin
   when the others have ended, with the union of their logs as their memory (what one
   operator remembers of the whole session), and spend their whole window in the
@@ -105,6 +106,13 @@ class SweepSettings:
         revisit: `edge`: share [0, 1) of each session's time spent in the second
             phase, revisiting what its own log lacks (module docstring; 0: none).
         revisit_yaw: [rad] yaw bin of that log (the map's rotation step π/8, SPEC.md).
+        log_gripper: `edge`: log where the gripper was, as the operator sees it, at
+            every look (also while it sees a lag: the arm lags by more than
+            `feel_error` at most looks of the thesis' sweep, README): the pen's states
+            since the last look moved back along their travel by the lag seen (the
+            gripper trails the pen by it), at the pen's yaws less the yaw lag
+            interpolated between the two looks (False: the pen's own places, at the
+            pen's yaw less the lag seen now, only between looks that saw no lag).
         final_shards: `edge`: the last so many shards (0: none) are the session's final
             stage: they start from the union of the earlier shards' logs and revisit
             what it lacks for their whole window, final shard f of F on the f-th of F
@@ -130,6 +138,7 @@ class SweepSettings:
     revisit: float = 0.0
     revisit_yaw: float = math.pi / 8
     final_shards: int = 0
+    log_gripper: bool = False
 
     def __post_init__(self) -> None:
         positive = (self.line_spacing, self.speed, self.yaw_period, self.yaw_rate)
@@ -355,6 +364,8 @@ class EdgeOperator(Session):
             self._columns = (final * n // s.final_shards, (final + 1) * n // s.final_shards)
             self._revisit_at = self.start
         self._revisiting = self._followed = False
+        self._yaw_lag = 0.0  # [rad] the yaw lag seen at the last look
+        self._logged = False
         self._trail: list[tuple[float, float, float]] = []
         self._target: tuple[int, int, int] | None = None
         self._target_pose = (0.0, 0.0, 0.0)
@@ -484,14 +495,23 @@ class EdgeOperator(Session):
 
     def _log_trail(self, t: float, error: float, yaw_lag: float) -> None:
         """Log the pen's states since the last look if the arm followed then and now,
-        at the gripper's yaw (the pen's less the lag seen now)."""
+        at the gripper's yaw (the pen's less the lag seen now); with `log_gripper`,
+        at every look, where the gripper was (`SweepSettings.log_gripper`)."""
         s = self.sweep.settings
         followed = t >= self.start + s.grab and error <= s.feel_error
         followed = followed and abs(yaw_lag) <= s.feel_yaw
-        if followed and self._followed and self._trail:
+        logged = followed or (s.log_gripper and t >= self.start + s.grab)
+        if logged and self._logged and self._trail:
             states = np.array(self._trail)
-            self._log.add(states[:, :2], states[:, 2] - yaw_lag)
-        self._followed, self._trail = followed, []
+            lag = np.full(len(states), yaw_lag)
+            if s.log_gripper:
+                lag = np.linspace(self._yaw_lag, yaw_lag, len(states) + 1)[1:]
+                travel = states[-1, :2] - states[0, :2]
+                norm = float(np.hypot(*travel))
+                if norm > 0:  # the gripper `error` behind, in pen metres
+                    states[:, :2] -= travel / norm * error / self.sweep.master.scale
+            self._log.add(states[:, :2], states[:, 2] - lag)
+        self._followed, self._logged, self._trail, self._yaw_lag = followed, logged, [], yaw_lag
 
     def _revisit(self, t: float) -> None:
         """The second phase's look at t [s]: a target held for a reaction period, or

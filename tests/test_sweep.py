@@ -7,6 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from scipy.ndimage import maximum_filter
 
 from itcm.errors import InvalidSetting
 from itcm.grid import matrix_from_rpy
@@ -441,3 +442,61 @@ def test_each_final_shard_revisits_its_own_strip_of_the_width():
         after = [_holes(both, 0.0, 3 * seconds, h, sp, columns=c) for c in (right, left)]
         assert after[mine] <= 0.05 * before[mine], (index, before, after)
         assert after[other] == before[other], (index, before, after)
+
+
+def test_with_log_gripper_the_operator_logs_where_the_gripper_trails():
+    """Along a line (pen y rising) the arm trails the pen by 2 cm: with `log_gripper` the
+    logged places lie 2 cm (at the slave; 1.6 steps of the log's grid) behind the
+    pen's own."""
+    s = SweepSettings(speed=0.045, yaw_rate=2.5, revisit=0.5)
+    logs = []
+    for log_gripper in (False, True):
+        session = Sweep(MASTER, dataclasses.replace(s, log_gripper=log_gripper), 600.0).session(0.0)
+        _run(session, 10.0, lambda g, p: 0.02, rate=100.0)
+        logs.append(np.argwhere(session.log.any(axis=2)))
+    step = s.line_spacing / MASTER.scale / 2  # the log's grid step [m of pen]
+    shift = 0.02 / MASTER.scale / step  # [steps]
+    plain, lagged = logs
+    np.testing.assert_array_equal(np.unique(plain[:, 0]), np.unique(lagged[:, 0]))  # one line
+    for end in (np.min, np.max):  # the grid rounds the 1.6 steps to 1 or 2
+        assert np.floor(shift) <= end(plain[:, 1]) - end(lagged[:, 1]) <= np.ceil(shift)
+    assert len(plain) == len(lagged) > 30
+
+
+def test_with_log_gripper_the_operator_logs_the_yaw_the_gripper_has():
+    """The gripper turns 0.3 rad behind the pen (over `feel_yaw` 0.2: the swing turns
+    down, to the low end): the default log holds nothing; with `log_gripper` it holds
+    the places it passed at the pen's yaw less 0.3 rad, as the pen's samples give them."""
+    s = SweepSettings(speed=0.045, yaw_rate=2.5, revisit=0.5)
+    logs = []
+    for log_gripper in (False, True):
+        settings = dataclasses.replace(s, log_gripper=log_gripper)
+        session = Sweep(MASTER, settings, 600.0).session(0.0)
+        pen, _, _ = _run(session, 20.0, lambda g, p: 0.0, rate=100.0, yaw_lag_of=lambda p: 0.3)
+        logs.append(session.log)
+    assert not logs[0].any()
+    step, b = s.line_spacing / MASTER.scale / 2, np.pi / 8
+    ij = np.round((pen["position"][:, :2] + MASTER.half_workspace[:2]) / step).astype(int)
+    bins = np.round((pen["rpy"][:, 2] - 0.3) / b).astype(int) + 5  # bin 0 at −5π/8
+    inside = (bins >= 0) & (bins < 11)
+    expected = np.zeros_like(logs[1])
+    expected[ij[inside, 0], ij[inside, 1], bins[inside]] = True
+    assert logs[1].sum() > 20
+    np.testing.assert_array_equal(logs[1] & ~expected, False)
+
+
+def test_with_log_gripper_the_operator_logs_while_the_arm_lags():
+    """The arm lags 10 cm (over `feel_error`) for 0.5 s of every 1.7 s: the default log
+    skips those stretches, the `log_gripper` log holds them too (moved back by the
+    lag), so it has more places, and every place of the default log near one of its."""
+    s = SweepSettings(speed=0.045, yaw_rate=2.5, revisit=0.5)
+    logs = []
+    for log_gripper in (False, True):
+        session = Sweep(MASTER, dataclasses.replace(s, log_gripper=log_gripper), 600.0).session(0.0)
+        _run(session, 100.0, _lagging_half, rate=100.0)
+        logs.append(session.log.any(axis=2))
+    plain, seen = logs
+    assert seen.sum() > 1.1 * plain.sum() > 100
+    shift = int(np.ceil(0.1 / MASTER.scale / (s.line_spacing / MASTER.scale / 2)))  # steps
+    near = maximum_filter(seen, size=2 * shift + 1)
+    assert np.all(near[plain])
