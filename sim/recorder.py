@@ -6,9 +6,7 @@ MuJoCo physics (500 Hz) → `/joint_states` (50 Hz, all robot joints, sim-time
 stamps) and the pen's own stream on `/master/pose`, all through the one
 teleoperation loop (`sim.teleop`). A long sweep is cut into shards, each an
 independent process with its own bag (time slices of one schedule, or one operator
-session each: `sim/sweep.py`); the builder reads the shards as one recording. With
-the sweep's `final_shards` the last shards are a final stage, run once the others
-have ended, from the union of their operators' logs (which each shard returns).
+session each: `sim/sweep.py`); the builder reads the shards as one recording.
 
 Outputs follow the rule of `itcm.outputs`: an existing `out` is replaced only with
 `overwrite` and only if it holds an earlier recording, and then whole (a folder
@@ -98,12 +96,6 @@ class RecordSettings:
                 f"joint_state_hz {self.joint_state_hz} must divide the control rate "
                 f"{self.controller.rate_hz} Hz"
             )
-        final = self.sweep.final_shards
-        if final and (self.sweep.strategy != "edge" or final >= self.shards):
-            raise InvalidSetting(
-                f"sweep final_shards {final} needs the edge strategy and fewer than "
-                f"shards = {self.shards}"
-            )
 
     @property
     def duration(self) -> float:
@@ -112,15 +104,13 @@ class RecordSettings:
 
 @dataclass(frozen=True)
 class ShardResult:
-    """What one shard wrote: path, message counts, simulated and wall time [s], and its
-    operator's log at the end (`Session.log`, or None)."""
+    """What one shard wrote: path, message counts, simulated and wall time [s]."""
 
     path: str
     joint_states: int
     master_samples: int
     sim_seconds: float
     wall_seconds: float
-    log: np.ndarray | None = None
 
 
 def recording_scene(scene: SceneSettings, record: RecordSettings) -> SceneSettings:
@@ -142,19 +132,17 @@ def record_shard(
     index: int,
     path: Path,
     progress: Any = None,
-    memory: np.ndarray | None = None,
 ) -> ShardResult:
     """Run shard `index` of the sweep and write its bag to `path`.
 
     `progress`, if given, receives `put(seconds)` of simulated time as it advances.
-    `memory`: a final shard's union of the earlier shards' logs (`session_memory`).
     On an exception (or Ctrl-C) the bag is closed with what was recorded so far.
     """
     wall = time.perf_counter()
     physics = Physics(recording_scene(scene, record))
     start, end = shard_window(record, index)
     sweep = Sweep(record.master, record.sweep, record.duration)
-    session = sweep.session(start, index, record.shards, memory)
+    session = sweep.session(start, index, record.shards)
     device = MasterDevice(record.master)
     slave = Slave(physics, record.controller)
     if record.approach > 0:  # unrecorded: the arm brought to where the sweep starts
@@ -170,18 +158,8 @@ def record_shard(
         bag.close()  # also when the loop could not start (closing twice does nothing)
         physics.close()
     return ShardResult(
-        str(path),
-        bag.joint_states,
-        bag.master_samples,
-        seconds,
-        time.perf_counter() - wall,
-        session.log,
+        str(path), bag.joint_states, bag.master_samples, seconds, time.perf_counter() - wall
     )
-
-
-def session_memory(results: list[ShardResult]) -> np.ndarray:
-    """The union of the shards' operator logs: what the final stage remembers."""
-    return np.logical_or.reduce([r.log for r in results])
 
 
 def shard_paths(out: Path, shards: int) -> list[Path]:
@@ -276,26 +254,17 @@ def _run_workers(
     for var in _THREAD_VARS:
         os.environ.setdefault(var, "1")
     progress, stop = ctx.Queue(), ctx.Event()
-    first = len(paths) - settings.sweep.final_shards  # the final stage's first shard
     with ProcessPoolExecutor(
         min(workers, len(paths)),
         ctx,
         initializer=_init_worker,
         initargs=(progress, stop, os.getpid()),
     ) as pool:
-        futures = [pool.submit(_worker_shard, scene, settings, i, paths[i]) for i in range(first)]
+        futures = [pool.submit(_worker_shard, scene, settings, i, p) for i, p in enumerate(paths)]
         pids: set[int] = set()
         try:
             while not all(f.done() for f in futures):
                 _drain(progress, bar, pids, timeout=0.2)
-            if first < len(paths):
-                memory = session_memory([f.result() for f in futures])
-                futures += [
-                    pool.submit(_worker_shard, scene, settings, i, paths[i], memory)
-                    for i in range(first, len(paths))
-                ]
-                while not all(f.done() for f in futures):
-                    _drain(progress, bar, pids, timeout=0.2)
         except BaseException:
             stop.set()  # a shard not yet begun never begins
             for f in futures:
@@ -320,18 +289,14 @@ def _run_on_cluster(
     The tasks are not cancelled: Ray's cancel interrupts a task anywhere, once between
     a message's write and its count (a bag of 2,808 messages whose metadata said 2,807).
     """
-    first = len(paths) - settings.sweep.final_shards  # the final stage's first shard
+    jobs = [(scene, settings, i, p) for i, p in enumerate(paths)]
     stop = paths[0].parent / STOP_MARKER
     results: list[ShardResult] = []
     try:
-        stages = [range(first)] + ([range(first, len(paths))] if first < len(paths) else [])
-        for stage in stages:
-            memory = session_memory(results) if results else None
-            jobs = [(scene, settings, i, paths[i], memory) for i in stage]
-            shards = map_tasks(_retried_job, jobs, workers=len(jobs), cluster=address, cancel=False)
-            for result in shards:
-                bar.update(result.sim_seconds)
-                results.append(result)
+        shards = map_tasks(_retried_job, jobs, workers=len(jobs), cluster=address, cancel=False)
+        for result in shards:
+            bar.update(result.sim_seconds)
+            results.append(result)
     except BaseException:
         stop.touch()
         _await_closed(paths, CLOSE_WAIT_S)
@@ -366,31 +331,22 @@ class _StopMarker:
             raise Terminated("the recording was stopped")
 
 
-def _retried_job(
-    job: tuple[SceneSettings, RecordSettings, int, Path, np.ndarray | None],
-) -> ShardResult:
+def _retried_job(job: tuple[SceneSettings, RecordSettings, int, Path]) -> ShardResult:
     return retried_shard(*job)
 
 
 def retried_shard(
-    scene: SceneSettings,
-    record: RecordSettings,
-    index: int,
-    path: Path,
-    memory: np.ndarray | None = None,
+    scene: SceneSettings, record: RecordSettings, index: int, path: Path
 ) -> ShardResult:
     """`record_shard` as a task that may run again after its worker was lost.
 
-    A closed bag at `path` (the lost attempt finished it) is kept and counted, unless
-    the sweep has a final stage, which needs the shard's log: then, as what a lost
-    attempt left unfinished in `path.partial/`, it is dropped (it lies in the
+    A closed bag at `path` (the lost attempt finished it) is kept and counted; what
+    a lost attempt left unfinished in `path.partial/` is dropped (it lies in the
     recording's own partial folder, which this recording created exclusively) and
-    the shard is recorded again from its start, with the same seed (the same bag).
-    The shard stops (its bag closed) once `STOP_MARKER` appears beside `path`.
+    the shard is recorded again from its start, with the same seed. The shard stops
+    (its bag closed) once `STOP_MARKER` appears beside `path`.
     """
     path = Path(path)
-    if record.sweep.final_shards:
-        shutil.rmtree(path, ignore_errors=True)
     if (path / "metadata.yaml").is_file():
         with Reader(path) as reader:
             counts = {c.topic: c.msgcount for c in reader.connections}
@@ -406,7 +362,7 @@ def retried_shard(
     if stop.exists():
         raise Terminated("the recording was stopped before this shard began")
     shutil.rmtree(partial_path(path), ignore_errors=True)
-    return record_shard(scene, record, index, path, _StopMarker(stop), memory)
+    return record_shard(scene, record, index, path, _StopMarker(stop))
 
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
@@ -445,19 +401,13 @@ def _init_worker(progress: Any, stop: Any, parent: int) -> None:
     _worker.update(progress=_WorkerProgress(progress, stop), stop=stop, parent=parent)
 
 
-def _worker_shard(
-    scene: SceneSettings,
-    record: RecordSettings,
-    index: int,
-    path: Path,
-    memory: np.ndarray | None = None,
-) -> Any:
+def _worker_shard(scene: SceneSettings, record: RecordSettings, index: int, path: Path) -> Any:
     """`record_shard` in a worker process, unless the recording was stopped meanwhile."""
     if _worker["stop"].is_set():
         raise Terminated("the recording was stopped before this shard began")
     _worker["running"] = True
     try:
-        return record_shard(scene, record, index, path, _worker["progress"], memory)
+        return record_shard(scene, record, index, path, _worker["progress"])
     except KeyboardInterrupt:  # stopped: the bag is closed; nothing more to do or report
         os._exit(128 + signal.SIGTERM)
     finally:

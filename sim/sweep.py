@@ -27,11 +27,7 @@ the tracking error the operator sees. Three strategies:
   reaction period, and gives a place and yaw up where it still sees a lag `settle`
   after choosing it; with nothing left it sweeps on. (Its log, not the truth of what
   the arm reaches; with `log_gripper` the log is where it saw the gripper, at every
-  look.) The shards run in parallel and do not share their logs; with
-  `final_shards` the last shards are the session's final stage instead: they begin
-  when the others have ended, with the union of their logs as their memory (what one
-  operator remembers of the whole session), and spend their whole window in the
-  second phase, each on its own part of the device's width.
+  look; the sessions do not share their logs.)
   Shards are sessions: shard j of J starts at line (j + ½)/J of pass j, its yaw
   from the seed (or, with `branch_every`, every so many shards at the low end of the
   range: the arm's other branch; with `others_high` the other shards' seeded yaw in
@@ -113,11 +109,6 @@ class SweepSettings:
             gripper trails the pen by it), at the pen's yaws less the yaw lag
             interpolated between the two looks (False: the pen's own places, at the
             pen's yaw less the lag seen now, only between looks that saw no lag).
-        final_shards: `edge`: the last so many shards (0: none) are the session's final
-            stage: they start from the union of the earlier shards' logs and revisit
-            what it lacks for their whole window, final shard f of F on the f-th of F
-            equal strips of the device's width (module docstring; `sim.recorder` runs
-            them after the others).
     """
 
     strategy: Literal["edge", "raster", "random"] = "edge"
@@ -137,7 +128,6 @@ class SweepSettings:
     others_high: bool = False
     revisit: float = 0.0
     revisit_yaw: float = math.pi / 8
-    final_shards: int = 0
     log_gripper: bool = False
 
     def __post_init__(self) -> None:
@@ -150,11 +140,8 @@ class SweepSettings:
             raise InvalidSetting(f"sweep yaw_span must be in (0, 1], got {self.yaw_span}")
         if self.seed < 0:
             raise InvalidSetting(f"sweep seed must be ≥ 0, got {self.seed}")
-        if self.branch_every < 0 or self.final_shards < 0:
-            raise InvalidSetting(
-                f"sweep branch_every and final_shards must be ≥ 0: {self.branch_every}, "
-                f"{self.final_shards}"
-            )
+        if self.branch_every < 0:
+            raise InvalidSetting(f"sweep branch_every must be ≥ 0, got {self.branch_every}")
         if not 0 <= self.revisit < 1 or self.revisit_yaw <= 0:
             raise InvalidSetting(
                 f"sweep revisit must be in [0, 1) and revisit_yaw > 0: {self.revisit}, "
@@ -182,14 +169,10 @@ class Sweep:
             self._knots_t, self._knots_p, self._yaw_knots = self._random_path(rng)
         self._yaw_phase = rng.uniform(0, 2 * math.pi)
 
-    def session(
-        self, start: float, index: int = 0, count: int = 1, memory: np.ndarray | None = None
-    ) -> Session:
-        """The operator of shard `index` of `count`, starting at `start` [s]; a final
-        shard (`final_shards`) remembers `memory`, the union of the earlier shards'
-        `Session.log`."""
+    def session(self, start: float, index: int = 0, count: int = 1) -> Session:
+        """The operator of shard `index` of `count`, starting at `start` [s]."""
         if self.settings.strategy == "edge":
-            return EdgeOperator(self, start, index, count, memory)
+            return EdgeOperator(self, start, index, count)
         return OpenLoop(self, start)
 
     # -- paths ---------------------------------------------------------------
@@ -299,9 +282,9 @@ class Session(ABC):
 
     @property
     def log(self) -> np.ndarray | None:
-        """The operator's log so far (an edge operator's, with `revisit` or
-        `final_shards`): (I, J, B) bool, place (x, y on a grid of half a line spacing
-        over the device) and gripper-yaw bin had there; else None."""
+        """The operator's log so far (an edge operator's, with `revisit`): (I, J, B)
+        bool, place (x, y on a grid of half a line spacing over the device) and
+        gripper-yaw bin had there; else None."""
         return None
 
 
@@ -321,9 +304,7 @@ class EdgeOperator(Session):
 
     _DT = 0.01  # [s] state step; the pen at 1 kHz is interpolated between steps
 
-    def __init__(
-        self, sweep: Sweep, start: float, index: int, count: int, memory: np.ndarray | None
-    ) -> None:
+    def __init__(self, sweep: Sweep, start: float, index: int, count: int) -> None:
         super().__init__(sweep, start)
         m, s = sweep.master, sweep.settings
         self._h = m.half_workspace
@@ -348,21 +329,13 @@ class EdgeOperator(Session):
         self._backing_since: float | None = None
         self._t = self.start
         self._previous = (self._t, self._x, self._y, self._yaw)
-        final = index - (count - s.final_shards)  # ≥ 0: a final shard's place in its stage
         self._log = (
             _YawLog(self._h[:2], self._spacing / 2, self._yaw_lo, self._yaw_hi, s.revisit_yaw)
-            if s.revisit or s.final_shards
+            if s.revisit
             else None
         )
         length = sweep.duration / max(count, 1)  # [s] the shard's window
         self._revisit_at = self.start + (1 - s.revisit) * length if s.revisit else math.inf
-        self._columns = (0, 0 if self._log is None else self._log.seen.shape[1])
-        if final >= 0:
-            if memory is not None:
-                self._log.remember(memory)
-            n = self._columns[1]
-            self._columns = (final * n // s.final_shards, (final + 1) * n // s.final_shards)
-            self._revisit_at = self.start
         self._revisiting = self._followed = False
         self._yaw_lag = 0.0  # [rad] the yaw lag seen at the last look
         self._logged = False
@@ -527,8 +500,6 @@ class EdgeOperator(Session):
                 self._target = None
         if self._target is None:
             missing = self._log.missing()
-            ours = (missing[:, 1] >= self._columns[0]) & (missing[:, 1] < self._columns[1])
-            missing = missing[ours]
             if not len(missing):
                 self._revisiting, self._revisit_at = False, math.inf
                 self._turn_pass()
@@ -599,12 +570,6 @@ class _YawLog:
         b = np.round(yaw / self._bin).astype(int) - self._b0
         ok = (b >= 0) & (b < self.seen.shape[2])
         self.seen[ij[ok, 0], ij[ok, 1], b[ok]] = True
-
-    def remember(self, seen: np.ndarray) -> None:
-        """Add another log's `seen` (I, J, B) (the same device and bins)."""
-        if seen.shape != self.seen.shape:
-            raise InvalidSetting(f"a log of shape {seen.shape} is not one of {self.seen.shape}")
-        self.seen |= seen
 
     def missing(self) -> np.ndarray:
         """(K, 3) indices (i, j, bin) of logged places' yaws not had there (within two

@@ -23,7 +23,6 @@ from itcm.kinematic_map import KinematicMapSettings, build_kinematic_map
 from itcm.mapfile import load_map
 from sim.recorder import RecordSettings, record, retried_shard, shard_paths
 from sim.scene import SceneSettings
-from sim.sweep import SweepSettings
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = SceneSettings()
@@ -200,16 +199,3 @@ def test_an_experiment_on_ray_equals_the_local_trials_csv(ray, tmp_path):
     assert len(runs["local"].rows) == 6
     local, remote = (tmp_path / w / "trials.csv" for w in ("local", "ray"))
     assert local.read_bytes() == remote.read_bytes()
-
-
-def test_with_a_final_stage_a_retried_shard_records_a_closed_bag_again(tmp_path):
-    """A final stage needs the earlier shards' logs, which a closed bag does not hold:
-    the retry records the shard again, the same bag, and returns its log."""
-    sweep = SweepSettings(speed=0.045, yaw_rate=2.5, final_shards=1)
-    settings = RecordSettings(minutes=0.2, shards=2, master_log=False, sweep=sweep)
-    first = retried_shard(SCENE, settings, 0, tmp_path / "s")
-    before = bag_contents(tmp_path / "s")
-    again = retried_shard(SCENE, settings, 0, tmp_path / "s")
-    assert bag_contents(tmp_path / "s") == before
-    assert again.log is not None and again.log.any()
-    np.testing.assert_array_equal(again.log, first.log)

@@ -166,34 +166,3 @@ def test_edge_operator_same_seed_same_bag(tmp_path):
     record(SCENE, settings, tmp_path / "b", show_progress=False)
     a, b = load_recording([tmp_path / "a"]), load_recording([tmp_path / "b"])
     np.testing.assert_array_equal(a.positions, b.positions)
-
-
-def test_the_final_shard_remembers_the_earlier_shards_logs(tmp_path):
-    """With `final_shards = 1` the last shard runs after the others, in a worker, from
-    the union of their logs: its log holds theirs (places it never swept itself), and
-    its bag is the one recorded in this process from that union."""
-    from sim.recorder import session_memory
-
-    sweep = SweepSettings(speed=0.045, yaw_rate=2.5, final_shards=1)
-    settings = RecordSettings(
-        minutes=0.3, shards=3, workers=2, master_log=False, approach=1.0, sweep=sweep
-    )
-    results = record(SCENE, settings, tmp_path / "run", show_progress=False)
-    memory = session_memory(results[:2])
-    np.testing.assert_array_equal(memory, results[0].log | results[1].log)
-    assert memory.sum() > 0 and np.all(results[2].log >= memory)
-    again = record_shard(SCENE, settings, 2, tmp_path / "again", memory=memory)
-    np.testing.assert_array_equal(again.log, results[2].log)
-    a, b = load_recording([tmp_path / "run" / "shard_002"]), load_recording([tmp_path / "again"])
-    np.testing.assert_array_equal(a.positions, b.positions)
-    alone = record_shard(SCENE, settings, 2, tmp_path / "alone")  # remembering nothing
-    assert np.any(memory & ~alone.log)
-
-
-def test_a_final_stage_needs_the_edge_sweep_and_earlier_shards():
-    with pytest.raises(InvalidSetting, match="final_shards"):
-        RecordSettings(shards=2, sweep=SweepSettings(final_shards=2))
-    with pytest.raises(InvalidSetting, match="final_shards"):
-        RecordSettings(shards=3, sweep=SweepSettings(strategy="raster", final_shards=1))
-    with pytest.raises(InvalidSetting, match="final_shards"):
-        SweepSettings(final_shards=-1)

@@ -302,11 +302,10 @@ def _percept(T_m_pen, T_base_tcp):
     return Percept(0.0, MasterState(T_m_pen, True, False, np.zeros(3)), None, truth)
 
 
-def _holes(pen, start, end, half, spacing, yaw_bin=np.pi / 8, columns=None):
+def _holes(pen, start, end, half, spacing, yaw_bin=np.pi / 8):
     """Yaw bins a place lacks (none within one line spacing, between yaws had there),
     on a grid of half a spacing, from the pen's own samples in [start, end) [s] (no
-    lag: the gripper at the pen), counted with sets rather than arrays; with
-    `columns` (lo, hi), only at the places of those grid columns (pen y)."""
+    lag: the gripper at the pen), counted with sets rather than arrays."""
     keep = (pen["t"] >= start) & (pen["t"] < end)
     ij = np.round((pen["position"][keep, :2] + half) / (spacing / 2)).astype(int)
     b = np.round(pen["rpy"][keep, 2] / yaw_bin).astype(int)
@@ -315,8 +314,6 @@ def _holes(pen, start, end, half, spacing, yaw_bin=np.pi / 8, columns=None):
         had.setdefault((i, j), set()).add(int(k))
     count = 0
     for i, j in had:
-        if columns is not None and not columns[0] <= j < columns[1]:
-            continue
         near = set().union(
             *(had.get((i + di, j + dj), set()) for di in range(-2, 3) for dj in range(-2, 3))
         )
@@ -388,60 +385,6 @@ def test_with_others_high_the_other_shards_start_in_the_upper_half():
 def _lagging_half(goals, pen):
     """The arm lags for 0.5 s of every 1.7 s: the log gets holes along the lines."""
     return 0.1 if pen.t[-1] % 1.7 < 0.5 else 0.0
-
-
-def _cat(a, b):
-    return {k: np.concatenate([a[k], b[k]]) for k in a}
-
-
-def test_the_final_stage_revisits_what_the_whole_session_lacks():
-    """Shard 0 of 2 sweeps with the arm lagging on and off; the final shard 1 starts
-    from shard 0's log and fills its holes (counted from the pen's samples, free
-    reach), where shard 1 sweeping on, with no final stage, fills almost none."""
-    seconds = 300.0
-    s = SweepSettings(speed=0.045, yaw_rate=2.5, final_shards=1)
-    sweep = Sweep(MASTER, s, 2 * seconds)
-    first = sweep.session(0.0, 0, 2)
-    pen, _, _ = _run(first, seconds, _lagging_half, rate=100.0)
-    memory = first.log
-    assert memory.shape == (74, 167, 11)  # 7 × 16 cm on a 0.96 mm grid; yaws −5π/8…5π/8
-    final, _, _ = _run(sweep.session(seconds, 1, 2, memory), seconds, lambda g, p: 0.0, rate=100.0)
-    plain = Sweep(MASTER, SweepSettings(speed=0.045, yaw_rate=2.5), 2 * seconds)
-    on, _, _ = _run(plain.session(seconds, 1, 2), seconds, lambda g, p: 0.0, rate=100.0)
-    h, sp = MASTER.half_workspace[:2], s.line_spacing / MASTER.scale
-    lacked = _holes(pen, 0.0, seconds, h, sp)
-    assert lacked > 30, lacked
-    assert _holes(_cat(pen, final), 0.0, 2 * seconds, h, sp) == 0
-    assert _holes(_cat(pen, on), 0.0, 2 * seconds, h, sp) >= 0.9 * lacked
-    assert np.all(np.abs(final["position"]) <= MASTER.half_workspace + 1e-12)
-    lo, hi = MASTER.yaw_limits
-    assert np.all((final["rpy"][:, 2] >= lo) & (final["rpy"][:, 2] <= hi))
-    with pytest.raises(InvalidSetting, match="shape"):
-        sweep.session(seconds, 1, 2, memory[:, :100])
-
-
-def test_each_final_shard_revisits_its_own_strip_of_the_width():
-    """Two final shards remember the same log: in 120 s the first fills the holes (of
-    the pen's samples while the arm followed) of the places right of the device's
-    middle (pen y < 0) and none left of it, the second those left of it."""
-    seconds = 300.0
-    s = SweepSettings(speed=0.045, yaw_rate=2.5, final_shards=2)
-    sweep = Sweep(MASTER, s, 3 * seconds)
-    first = sweep.session(0.0, 0, 3)
-    pen, _, _ = _run(first, seconds, _lagging_half, rate=100.0)
-    followed = pen["t"] % 1.7 >= 0.5
-    pen = {k: v[followed] for k, v in pen.items()}
-    h, sp = MASTER.half_workspace[:2], s.line_spacing / MASTER.scale
-    right, left = (0, 167 // 2), (167 // 2, 167)
-    before = [_holes(pen, 0.0, seconds, h, sp, columns=c) for c in (right, left)]
-    assert min(before) > 50, before
-    for index, mine, other in ((1, 0, 1), (2, 1, 0)):
-        session = sweep.session(index * seconds, index, 3, first.log)
-        final, _, _ = _run(session, 120.0, lambda g, p: 0.0, rate=100.0)
-        both = _cat(pen, final)
-        after = [_holes(both, 0.0, 3 * seconds, h, sp, columns=c) for c in (right, left)]
-        assert after[mine] <= 0.05 * before[mine], (index, before, after)
-        assert after[other] == before[other], (index, before, after)
 
 
 def test_with_log_gripper_the_operator_logs_where_the_gripper_trails():
