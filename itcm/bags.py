@@ -78,6 +78,18 @@ def _stamp(stamp_ns: Any) -> int:
     return stamp
 
 
+def _stamps(stamps_ns: Sequence[int] | np.ndarray) -> list[int]:
+    """`stamps_ns` (M,) as Python ints, each checked as `_stamp` does (an integer array
+    at once, by its range)."""
+    stamps = np.asarray(stamps_ns).reshape(-1)
+    if stamps.dtype.kind not in "iu" or stamps.size == 0:
+        return [_stamp(s) for s in stamps.tolist()]
+    if not (stamps.min() >= 0 and stamps.max() < _MAX_STAMP_NS):
+        bad = stamps[(stamps < 0) | (stamps >= _MAX_STAMP_NS)][0]
+        raise InvalidSetting(f"stamp_ns must be in [0, 2³¹ s) [ns], got {bad}")
+    return stamps.tolist()
+
+
 def _header(stamp_ns: int, frame_id: str) -> Any:
     sec, nanosec = divmod(stamp_ns, _NS_PER_S)
     time = _T["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
@@ -109,6 +121,7 @@ def _pose_msg(values: np.ndarray) -> Any:
 
 _PROBE_STAMP_NS = 0x12345678 * _NS_PER_S + 0x0ABCDEF0  # a stamp whose bytes are unique
 _STAMP = struct.Struct("<iI")  # builtin_interfaces/Time: sec int32, nanosec uint32
+_STAMP_DTYPE = np.dtype([("sec", "<i4"), ("nanosec", "<u4")])  # the same, per message
 
 
 class _CdrLayout:
@@ -137,7 +150,7 @@ class _CdrLayout:
         self.dtypes = [np.dtype(dtype).newbyteorder("<") for dtype, _ in fields]
         probes = [self._probe(k, dtype, n) for k, (dtype, n) in enumerate(fields)]
         data = bytes(_TYPESTORE.serialize_cdr(build(_PROBE_STAMP_NS, *probes), msgtype))
-        self.template = bytearray(data)
+        self.template = data
         self.stamp_at = self._find(data, _STAMP.pack(*divmod(_PROBE_STAMP_NS, _NS_PER_S)))
         self.spans = []
         for probe, dtype in zip(probes, self.dtypes, strict=True):
@@ -163,18 +176,18 @@ class _CdrLayout:
 
     def pack(self, stamps_ns: list[int], *values: np.ndarray) -> list[bytes]:
         """The CDR bytes of M messages at `stamps_ns` [ns] with `values` (M, size) each
-        (the fields' order)."""
-        buf, out = self.template, []
-        raws = [
-            memoryview(np.asarray(v, d).tobytes()) for v, d in zip(values, self.dtypes, strict=True)
-        ]
-        sizes = [span.stop - span.start for span in self.spans]
-        for k, stamp in enumerate(stamps_ns):
-            _STAMP.pack_into(buf, self.stamp_at, *divmod(stamp, _NS_PER_S))
-            for span, raw, n in zip(self.spans, raws, sizes, strict=True):
-                buf[span] = raw[k * n : (k + 1) * n]
-            out.append(bytes(buf))
-        return out
+        (the fields' order), patched into M copies of the template at once."""
+        m = len(stamps_ns)
+        rows = np.tile(np.frombuffer(self.template, np.uint8), (m, 1))
+        stamps = np.empty(m, _STAMP_DTYPE)
+        stamps["sec"], stamps["nanosec"] = np.divmod(np.asarray(stamps_ns, np.int64), _NS_PER_S)
+        width = _STAMP_DTYPE.itemsize
+        rows[:, self.stamp_at : self.stamp_at + width] = stamps.view(np.uint8).reshape(m, width)
+        for span, value, dtype in zip(self.spans, values, self.dtypes, strict=True):
+            raw = np.ascontiguousarray(value, dtype).view(np.uint8)
+            rows[:, span] = raw.reshape(m, span.stop - span.start)
+        data, n = rows.tobytes(), rows.shape[1]
+        return [data[k * n : (k + 1) * n] for k in range(m)]
 
 
 class BagWriter:
@@ -298,32 +311,43 @@ class BagWriter:
         positions: np.ndarray,
         velocities: np.ndarray | None = None,
         efforts: np.ndarray | None = None,
+        poses: Sequence[tuple[str, str, np.ndarray]] = (),
     ) -> None:
-        """`write_joint_state` for M messages at once, in order.
+        """`write_joint_state` for M messages at once, in order, each followed by the
+        poses of its stamp on the `poses` topics: the messages (and the bag's bytes) of
+        `write_joint_state` and `write_poses` of one stamp after the other.
 
-        Shapes and stamps are checked before any message is written; the messages
-        before the first with a position that is not finite are written, then
-        `InvalidSetting` names it.
+        Shapes, stamps and poses are checked before any message is written; the
+        messages before the first with a position that is not finite are written,
+        then `InvalidSetting` names it.
 
         Args:
             stamps_ns: (M,) sample times [ns since the epoch].
             positions: (M, J) joint positions [rad or m].
             velocities: (M, J) joint velocities [rad/s or m/s], or None (not recorded).
             efforts: (M, J) joint efforts [N·m or N], or None (not recorded).
+            poses: (topic, frame_id, T (M, 4, 4)) of each pose topic, as `write_poses`.
         """
         writer = self._open_writer()
-        stamps = [_stamp(s) for s in np.asarray(stamps_ns).reshape(-1).tolist()]
+        stamps = _stamps(stamps_ns)
         given = {"position": positions, "velocity": velocities, "effort": efforts}
         values = [self._rows(k, v, stamps) for k, v in given.items() if v is not None]
+        checked = [(topic, frame, self._poses_of(topic, stamps, T)) for topic, frame, T in poses]
         q = values[0]
         finite = np.isfinite(q).all(axis=1)
         good = len(stamps) if finite.all() else int(np.argmin(finite))
         layout = self._joint_state_layout(velocities is not None, efforts is not None)
         messages = layout.pack(stamps[:good], *(v[:good] for v in values))
+        packed = [
+            (topic, self._pose_layout(frame).pack(stamps[:good], _pose_values(T[:good])))
+            for topic, frame, T in checked
+        ]
         with uninterrupted():  # the messages and their count in the metadata, or none
-            for stamp, data in zip(stamps, messages, strict=False):
+            for k, (stamp, data) in enumerate(zip(stamps, messages, strict=False)):
                 self._commit_before(stamp)
                 writer.write(self._joint_states, stamp, data)
+                for topic, pose_messages in packed:
+                    writer.write(self._pose_connection(writer, topic), stamp, pose_messages[k])
         if good < len(stamps):
             j = int(np.flatnonzero(~np.isfinite(q[good]))[0])
             raise InvalidSetting(
@@ -418,7 +442,7 @@ class BagWriter:
             gripper: (M,) gripper button states.
         """
         writer = self._open_writer()
-        stamps = [_stamp(s) for s in np.asarray(stamps_ns).reshape(-1).tolist()]
+        stamps = _stamps(stamps_ns)
         m = len(stamps)
         T = np.asarray(T_base_pen, dtype=np.float64)
         buttons = np.stack([np.asarray(coupled), np.asarray(gripper)], axis=-1)
@@ -459,18 +483,9 @@ class BagWriter:
             T: (M, 4, 4) poses [m], each a finite rigid transform.
         """
         writer = self._open_writer()
-        if topic in (JOINT_STATES_TOPIC, MASTER_POSE_TOPIC, MASTER_BUTTONS_TOPIC):
-            raise InvalidSetting(f"topic {topic} is written by its own method")
-        stamps = [_stamp(s) for s in np.asarray(stamps_ns).reshape(-1).tolist()]
-        T = np.asarray(T, dtype=np.float64)
-        if T.shape != (len(stamps), 4, 4):
-            raise InvalidSetting(f"{topic}: expected ({len(stamps)}, 4, 4) poses, got {T.shape}")
-        _check_rigid(topic, stamps, T)
-        conn = self._poses.get(topic)
-        if conn is None:
-            conn = self._poses[topic] = writer.add_connection(
-                topic, POSE_TYPE, typestore=_TYPESTORE
-            )
+        stamps = _stamps(stamps_ns)
+        T = self._poses_of(topic, stamps, T)
+        conn = self._pose_connection(writer, topic)
         if not stamps:
             return
         self._commit_before(stamps[0])
@@ -478,6 +493,26 @@ class BagWriter:
         with uninterrupted():
             for stamp, data in zip(stamps, messages, strict=True):
                 writer.write(conn, stamp, data)
+
+    def _poses_of(self, topic: str, stamps: list[int], T: np.ndarray) -> np.ndarray:
+        """`T` as (M, 4, 4) float64 finite rigid poses for `topic` at the M `stamps`, else
+        `InvalidSetting` (also for the joint-state and master topics)."""
+        if topic in (JOINT_STATES_TOPIC, MASTER_POSE_TOPIC, MASTER_BUTTONS_TOPIC):
+            raise InvalidSetting(f"topic {topic} is written by its own method")
+        T = np.asarray(T, dtype=np.float64)
+        if T.shape != (len(stamps), 4, 4):
+            raise InvalidSetting(f"{topic}: expected ({len(stamps)}, 4, 4) poses, got {T.shape}")
+        _check_rigid(topic, stamps, T)
+        return T
+
+    def _pose_connection(self, writer: Writer, topic: str) -> Connection:
+        """The connection of pose topic `topic`, added at its first use."""
+        conn = self._poses.get(topic)
+        if conn is None:
+            conn = self._poses[topic] = writer.add_connection(
+                topic, POSE_TYPE, typestore=_TYPESTORE
+            )
+        return conn
 
     def close(self) -> None:
         """Finish the bag and move it onto `path`; calling it again does nothing.

@@ -22,7 +22,7 @@ from itcm.bags import BagWriter
 from itcm.errors import InvalidSetting
 from sim.physics import ROBOT_JOINTS
 from sim.scene import HEAD_CAMERA
-from sim.teleop import TeleopLoop
+from sim.teleop import TeleopLoop, Truth
 
 TRUTH_TCP_TOPIC = "/truth/tcp_pose"
 TRUTH_CUP_TOPIC = "/truth/cup_pose"
@@ -32,9 +32,9 @@ BASE_FRAME = "base_footprint"
 class BagSink:
     """Writes the loop into a ROS 2 bag at `path` (closed, and renamed there, by `close`).
 
-    The joint states of an operator update are written together at its end (and at
-    `close`), in the order of the periods, before that update's pen samples: the
-    same messages in the same order as one at a time.
+    The joint states of an operator update, each with the truth of its instant, are
+    written together at its end (and at `close`), in the order of the periods, before
+    that update's pen samples: the same messages in the same order as one at a time.
 
     Args:
         path: the bag's folder.
@@ -56,7 +56,8 @@ class BagSink:
         self.bag = BagWriter(path, ROBOT_JOINTS)
         self.joint_states = self.master_samples = 0
         self._every: int | None = None
-        self._pending: list[tuple[int, np.ndarray, np.ndarray]] = []  # stamp, q, dq
+        # stamp, q, dq and, with `truth`, the loop's truth then
+        self._pending: list[tuple[int, np.ndarray, np.ndarray, Truth | None]] = []
 
     def period(self, loop: TeleopLoop) -> None:
         if self._every is None:
@@ -68,16 +69,11 @@ class BagSink:
                     f"{1.0 / loop.dt:g} Hz"
                 )
         if loop.periods % self._every == 0:
-            physics, stamp = loop.physics, loop.stamp_ns
-            self._pending.append((stamp, physics.joint_positions(), physics.joint_velocities()))
-            if self.truth:  # each joint state, then the truth of its instant
-                self._write_joint_states()
-                truth = loop.truth()
-                self.bag.write_poses(TRUTH_TCP_TOPIC, BASE_FRAME, [stamp], truth.T_base_tcp[None])
-                if truth.T_base_cup is not None:
-                    self.bag.write_poses(
-                        TRUTH_CUP_TOPIC, BASE_FRAME, [stamp], truth.T_base_cup[None]
-                    )
+            physics = loop.physics
+            truth = loop.truth() if self.truth else None
+            self._pending.append(
+                (loop.stamp_ns, physics.joint_positions(), physics.joint_velocities(), truth)
+            )
         if loop.window_end:
             self._write_joint_states()
         if self.master_log and loop.window_end:
@@ -88,12 +84,18 @@ class BagSink:
             self.master_samples += len(pen.t)
 
     def _write_joint_states(self) -> None:
-        """Write the joint states held since the last write."""
+        """Write the joint states held since the last write, each with its truth."""
         if not self._pending:
             return
-        stamps, q, dq = zip(*self._pending, strict=True)
+        stamps, q, dq, truths = zip(*self._pending, strict=True)
         self._pending = []
-        self.bag.write_joint_states(stamps, np.stack(q), np.stack(dq))
+        poses = []
+        if self.truth:
+            poses.append((TRUTH_TCP_TOPIC, BASE_FRAME, np.stack([t.T_base_tcp for t in truths])))
+            if truths[0].T_base_cup is not None:
+                cups = np.stack([t.T_base_cup for t in truths])
+                poses.append((TRUTH_CUP_TOPIC, BASE_FRAME, cups))
+        self.bag.write_joint_states(stamps, np.stack(q), np.stack(dq), poses=poses)
         self.joint_states += len(stamps)
 
     def close(self) -> None:
