@@ -8,9 +8,9 @@ probes call the libraries through ctypes, the same calls `mujoco.egl` and
 `mujoco.osmesa` make, rather than through PyOpenGL: PyOpenGL fixes its platform at
 its first import, so it could not try EGL and then fall back to OSMesa.
 
-`renderer` is the one place a `mujoco.Renderer` is made: it raises
-`RenderingUnavailable` (exit 2 in the CLI) naming what was tried when no backend
-works, instead of MuJoCo's `FatalError` traceback.
+`renderer` (RGB) and `segmentation_renderer` are the one place a `mujoco.Renderer` is
+made: they raise `RenderingUnavailable` (exit 2 in the CLI) naming what was tried
+when no backend works, instead of MuJoCo's `FatalError` traceback.
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ import ctypes
 import os
 import sys
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from itcm.errors import ItcmError
 
@@ -122,21 +124,29 @@ def choose_backend() -> str | None:
     return None
 
 
-def renderer(
-    model: mujoco.MjModel, height: int, width: int, segmentation: bool = False
-) -> mujoco.Renderer:
-    """A `mujoco.Renderer` of `height` × `width` pixels, or `RenderingUnavailable`.
-
-    With `segmentation` it renders segmentation, into an offscreen buffer of its own
-    size without multisampling: MuJoCo draws segmentation without multisampling
-    anyway, so the pixels are the same, but software GL then neither clears nor
-    resolves the scene's 4-sample 1280 × 960 buffer for each frame (measured: 9.1 →
-    4.5 ms a 240 × 180 frame of a trial). The buffer's size and samples are the
-    model's visual settings when the renderer is made; they are restored after.
+def renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
+    """A `mujoco.Renderer` of `height` × `width` pixels (RGB), or `RenderingUnavailable`.
 
     With MUJOCO_GL unset and neither EGL nor OSMesa working, MuJoCo would take
     GLFW; without a display that cannot work, so the error comes first.
     """
+    return _renderer(model, height, width, own_buffer=False)
+
+
+def segmentation_renderer(model: mujoco.MjModel, height: int, width: int) -> SegmentationRenderer:
+    """A `SegmentationRenderer` of `height` × `width` pixels, or `RenderingUnavailable`.
+
+    It renders into an offscreen buffer of its own size without multisampling: MuJoCo
+    draws segmentation without multisampling anyway, so the pixels are the same, but
+    software GL then neither clears nor resolves the scene's 4-sample 1280 × 960
+    buffer for each frame (measured: 9.1 → 4.5 ms a 240 × 180 frame of a trial). The
+    buffer's size and samples are the model's visual settings when the renderer is
+    made; they are restored after.
+    """
+    return SegmentationRenderer(_renderer(model, height, width, own_buffer=True))
+
+
+def _renderer(model: mujoco.MjModel, height: int, width: int, own_buffer: bool) -> mujoco.Renderer:
     import mujoco
 
     backend = os.environ.get("MUJOCO_GL", "")
@@ -145,17 +155,62 @@ def renderer(
         raise RenderingUnavailable(_unavailable("no display for GLFW"))
     vis = model.vis
     kept = (vis.global_.offwidth, vis.global_.offheight, vis.quality.offsamples)
-    if segmentation:
+    if own_buffer:
         vis.global_.offwidth, vis.global_.offheight, vis.quality.offsamples = width, height, 0
     try:
-        made = mujoco.Renderer(model, height, width)
+        return mujoco.Renderer(model, height, width)
     except (mujoco.FatalError, ImportError, RuntimeError, OSError) as err:
         raise RenderingUnavailable(_unavailable(f"MUJOCO_GL={backend!r}: {err}")) from err
     finally:
         vis.global_.offwidth, vis.global_.offheight, vis.quality.offsamples = kept
-    if segmentation:
-        made.enable_segmentation_rendering()
-    return made
+
+
+class SegmentationRenderer:
+    """Segmentation frames: (H, W, 2) int32 per pixel, (object id, `mjtObj` type) of what
+    is seen, -1 for nothing; the same pixels as `mujoco.Renderer`'s segmentation.
+
+    The `mujoco.Renderer` it wraps draws with its scene's segmentation and ID-colour
+    flags set, so its RGB image holds each pixel's segment id + 1 in 24 bits (0:
+    nothing); one `np.take` per frame turns these into the pairs of the scene's geoms.
+    MuJoCo's own decoding (a three-channel uint32 image and an advanced-index gather)
+    took ~1 ms of a trial's 240 × 180 frame, a sixth of it (this machine, software GL).
+
+    Args:
+        renderer: the renderer to draw with (closed by `close`).
+    """
+
+    def __init__(self, renderer: mujoco.Renderer) -> None:
+        import mujoco
+
+        self.renderer = renderer
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+
+    @property
+    def scene(self) -> mujoco.MjvScene:
+        """The scene as last updated (its geoms may be edited before `render`)."""
+        return self.renderer.scene
+
+    def update_scene(self, data: mujoco.MjData, camera: str | mujoco.MjvCamera) -> None:
+        """Update the scene from `data` as seen by `camera` (a named or free camera)."""
+        self.renderer.update_scene(data, camera)
+
+    def render(self) -> np.ndarray:
+        """The segmentation of the scene (H, W, 2) int32, a new array."""
+        rgb = self.renderer.render()
+        segment = rgb[..., 0].astype(np.intp)
+        segment |= rgb[..., 1].astype(np.intp) << 8
+        segment |= rgb[..., 2].astype(np.intp) << 16
+        scene = self.renderer.scene
+        pairs = np.full((scene.ngeom + 1, 2), -1, np.int32)
+        for geom in scene.geoms[: scene.ngeom]:
+            if geom.segid != -1:
+                pairs[geom.segid + 1] = geom.objid, geom.objtype
+        return np.take(pairs, segment, axis=0)
+
+    def close(self) -> None:
+        """Free the renderer's GL resources."""
+        self.renderer.close()
 
 
 def _unavailable(reason: str) -> str:

@@ -126,7 +126,8 @@ class Physics:
         self._arm_geoms = self._subtree_geoms(ARM_JOINTS[0].removesuffix("_joint") + "_link")
         self._state_kind = mujoco.mjtState.mjSTATE_INTEGRATION
         self._state_size = mujoco.mj_stateSize(m, self._state_kind)
-        self._renderers: dict[tuple[int, int, bool], mujoco.Renderer] = {}
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}  # (height, width)
+        self._segmentation: gl.SegmentationRenderer | None = None  # at the camera's size
         self.reset()
 
     def _subtree_geoms(self, root: str) -> np.ndarray:
@@ -338,12 +339,10 @@ class Physics:
         return total
 
     # -- rendering -----------------------------------------------------------
-    def _renderer(self, size: tuple[int, int], segmentation: bool) -> mujoco.Renderer:
-        key = (*size, segmentation)
-        renderer = self._renderers.get(key)
+    def _renderer(self, size: tuple[int, int]) -> mujoco.Renderer:
+        renderer = self._renderers.get(size)
         if renderer is None:
-            renderer = gl.renderer(self.model, *size, segmentation=segmentation)
-            self._renderers[key] = renderer
+            renderer = self._renderers[size] = gl.renderer(self.model, *size)
         return renderer
 
     def render(
@@ -354,7 +353,7 @@ class Physics:
     ) -> np.ndarray:
         """RGB image (height, width, 3) uint8 from a named or free camera (offscreen)."""
         cam = self.settings.camera
-        renderer = self._renderer((height or cam.height, width or cam.width), False)
+        renderer = self._renderer((height or cam.height, width or cam.width))
         renderer.update_scene(self.data, camera)
         return renderer.render().copy()
 
@@ -366,7 +365,9 @@ class Physics:
         (`cull_outside_view`): the same pixels, at a fraction of the software-GL cost
         of the robot's meshes (its base alone has 21,000 triangles)."""
         cam = self.settings.camera
-        renderer = self._renderer((cam.height, cam.width), True)
+        if self._segmentation is None:
+            self._segmentation = gl.segmentation_renderer(self.model, cam.height, cam.width)
+        renderer = self._segmentation
         renderer.update_scene(self.data, camera)
         cull_outside_view(renderer.scene, self.model.geom_rbound, cam.width / cam.height)
         return renderer.render()
@@ -375,3 +376,6 @@ class Physics:
         for r in self._renderers.values():
             r.close()
         self._renderers.clear()
+        if self._segmentation is not None:
+            self._segmentation.close()
+            self._segmentation = None

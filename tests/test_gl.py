@@ -101,7 +101,7 @@ def test_a_segmentation_renderer_leaves_the_models_visual_settings_as_they_were(
     vis = physics.model.vis
     before = (vis.global_.offwidth, vis.global_.offheight, vis.quality.offsamples)
     try:
-        seg = gl.renderer(physics.model, 48, 64, segmentation=True)
+        seg = gl.segmentation_renderer(physics.model, 48, 64)
         seg.update_scene(physics.data, "head_camera")
         ids = seg.render()
         seg.close()
