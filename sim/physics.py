@@ -39,10 +39,14 @@ ROBOT_JOINTS: tuple[str, ...] = (
 """Joints reported in `/joint_states`, in this order."""
 
 
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+
+
 def _pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
+    T = np.empty((4, 4))
     T[:3, :3] = xmat.reshape(3, 3)
     T[:3, 3] = xpos
+    T[3] = _LAST_ROW
     return T
 
 
@@ -126,6 +130,8 @@ class Physics:
         self._arm_geoms = self._subtree_geoms(ARM_JOINTS[0].removesuffix("_joint") + "_link")
         self._state_kind = mujoco.mjtState.mjSTATE_INTEGRATION
         self._state_size = mujoco.mj_stateSize(m, self._state_kind)
+        self._base_key = b""  # the base pose `_T_base_world` was made for (`in_base`)
+        self._T_base_world = np.eye(4)
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}  # (height, width)
         self._segmentation: gl.SegmentationRenderer | None = None  # at the camera's size
         self.reset()
@@ -308,10 +314,16 @@ class Physics:
         return self.body_pose("base_footprint")
 
     def in_base(self, T_world_x: np.ndarray) -> np.ndarray:
-        """Express a world pose (4, 4) in `base_footprint`: `T_base_x` (4, 4)."""
+        """Express a world pose (4, 4) in `base_footprint`: `T_base_x` (4, 4).
+
+        `T_base_world` is kept while the base's pose stays the same bit for bit (a
+        control period's sinks ask for several poses in the base)."""
         b = self._base
-        T_base_world = rigid_inverse(_pose(self.data.xpos[b], self.data.xmat[b]))
-        return T_base_world @ np.asarray(T_world_x, float)
+        key = self.data.xpos[b].tobytes() + self.data.xmat[b].tobytes()
+        if key != self._base_key:
+            self._base_key = key
+            self._T_base_world = rigid_inverse(_pose(self.data.xpos[b], self.data.xmat[b]))
+        return self._T_base_world @ np.asarray(T_world_x, float)
 
     def cup_pose(self) -> np.ndarray:
         return self.body_pose("cup_link")

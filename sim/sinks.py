@@ -167,7 +167,7 @@ class MetricsSink:
         self._pen: np.ndarray | None = None
 
     def period(self, loop: TeleopLoop) -> None:
-        tcp = loop.physics.in_base(loop.physics.tcp_pose())[:3, 3]
+        tcp = loop.truth().T_base_tcp[:3, 3]
         if self._tcp is not None:
             self.tcp_path += float(np.linalg.norm(tcp - self._tcp))
         self._tcp = tcp

@@ -230,6 +230,8 @@ class TeleopLoop:
         self.window_pen: PenSamples | None = None
         self.window_end = False
         self._k = 0  # period within the window
+        self._in_sinks = False  # the sinks of a period are being called
+        self._period_truth: Truth | None = None  # their shared `truth()`
         # before the first update: pen level at the workspace centre, buttons released
         self._pen = MasterState(np.eye(4), False, False, np.zeros(3))
 
@@ -269,11 +271,17 @@ class TeleopLoop:
         )
 
     def truth(self) -> Truth:
-        """The simulator's ground truth now (copies)."""
+        """The simulator's ground truth now (copies); within a period's sinks, one
+        `Truth` made at the first call and handed to every sink (read, not changed)."""
+        if self._period_truth is not None:
+            return self._period_truth
         p = self.physics
         cup = p.in_base(p.cup_pose()) if p.settings.furniture else None
         goal_error = self.slave.controller.position_error(self.hold[:3, 3])
-        return Truth(p.in_base(p.tcp_pose()), cup, p.joint_positions(), goal_error)
+        truth = Truth(p.in_base(p.tcp_pose()), cup, p.joint_positions(), goal_error)
+        if self._in_sinks:
+            self._period_truth = truth
+        return truth
 
     def camera(self) -> CameraFrame:
         """The head camera now: RGB, segmentation, field of view, pose in the base."""
@@ -321,8 +329,12 @@ class TeleopLoop:
             )
             self.slave.step(goals[k])
             self.periods += 1
-            for sink in self.sinks:
-                sink.period(self)
+            self._in_sinks = True
+            try:
+                for sink in self.sinks:
+                    sink.period(self)
+            finally:
+                self._in_sinks, self._period_truth = False, None
         T_last = pen.at(slice(-1, None)).poses()[0]
         self._pen = MasterState(T_last, bool(pen.coupled[-1]), bool(pen.gripper[-1]), np.zeros(3))
         return n

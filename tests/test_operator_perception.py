@@ -17,6 +17,7 @@ from sim.operator.perception import (
     cylinder_area,
     pixel_rays,
     project,
+    shows,
 )
 from sim.operator.trial import TrialScenario, resolve_pose, scene_knowledge, segmentation_frame
 from sim.physics import Physics
@@ -154,3 +155,23 @@ def test_one_looks_misjudgements_are_shared_between_objects_as_set():
     np.testing.assert_allclose(z.reshape(-1, 3).std(axis=0), 1.0, atol=0.03)
     corr = [np.corrcoef(z[:, 0, k], z[:, 1, k])[0, 1] for k in range(3)]
     np.testing.assert_allclose(corr, [0.8, 0.5, 0.5], atol=0.03)
+
+
+def test_shows_is_isin_over_a_segmentation_and_its_object_ids():
+    """The lookup table gives `np.isin`'s mask: over a trial's head-camera ids (−1 for
+    nothing) against the robot's, the table's, the cup's and no geoms, and for ids beyond every
+    geom's (objects of other types)."""
+    physics = Physics(resolve_pose(BasePose(-0.6, 0.3, -0.4, 0.03, 0.7), TrialScenario()))
+    try:
+        known = scene_knowledge(physics.model)
+        ids = segmentation_frame(physics).segmentation[..., 0]
+    finally:
+        physics.close()
+    beyond = np.array([[-1, 0, 500], [3, 499, -1]])
+    for image in (ids, beyond):
+        for geoms in (known.robot, known.table, known.cup, (), (498, 499)):
+            members = np.asarray(geoms, int)
+            got = shows(image, members)
+            np.testing.assert_array_equal(got, np.isin(image, members))
+    assert 0 < shows(ids, np.asarray(known.table, int)).sum() < ids.size
+    assert shows(beyond, np.array([499])).tolist() == [[False, False, False], [False, True, False]]
