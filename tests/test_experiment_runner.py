@@ -7,6 +7,7 @@ signals to differ from trial to trial and for the bytes to be compared.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
@@ -22,6 +23,7 @@ from sim.experiment.trials import (
     RECORDED,
     LoadedScene,
     Setup,
+    loaded_scene,
     parts,
     run_block,
     run_one,
@@ -162,8 +164,23 @@ def test_a_trial_in_a_used_scene_gives_the_bytes_of_one_in_a_fresh_scene(tiny, t
     assert _files(a) != _files(tmp_path / "used" / "trials" / first.trial_id(0))
 
 
-def test_the_recorded_parts_are_queued_before_the_practice_parts():
+def test_the_recorded_parts_are_queued_before_the_practice_trials_one_by_one():
     todo = blocks(ProtocolSettings(participants=2))
-    jobs = parts(todo)
-    assert [j.kind for j in jobs] == [RECORDED] * 6 + [PRACTICE] * 6
-    assert [j.block for j in jobs] == todo + todo
+    jobs = parts(todo, practice=3)
+    assert [j.kind for j in jobs] == [RECORDED] * 6 + [PRACTICE] * 18
+    assert [j.block for j in jobs] == todo + [b for b in todo for _ in range(3)]
+    assert [j.trial for j in jobs[6:]] == [0, 1, 2] * 6
+    assert parts(todo, practice=0) == jobs[:6]
+
+
+def test_a_process_keeps_one_loaded_scene_per_scenario(tiny, tmp_path):
+    setup = _setup(tiny, tmp_path)
+    first = loaded_scene(setup.scenario)
+    assert loaded_scene(dataclasses.replace(setup.scenario)) is first  # equal settings
+    other = dataclasses.replace(
+        setup.scenario, trial=dataclasses.replace(setup.scenario.trial, max_seconds=9.0)
+    )
+    assert first.at(setup.conditions[0].pose) is first.physics is not None
+    second = loaded_scene(other)
+    assert second is not first and first.physics is None  # the other one closed
+    assert loaded_scene(other) is second

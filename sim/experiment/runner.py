@@ -8,11 +8,12 @@ trials). DIR/trials/ID/: one folder per trial (`trials`).
 DIR/trials.csv (`itcm.report.write_trials`), DIR/table.md, table.csv and the
 figures (`itcm.report.write_report`), DIR/poses.png and DIR/films/ (`films`).
 
-A block's (a participant's trials of one condition) practice trials and its recorded
-ones are the units of work (`trials.parts`: the recorded parts first), through
-`itcm.executor.execute` (local processes or Ray tasks); within a part the trials
-run in order, since whether a further recorded repetition is needed depends on the
-outcome of the last.
+A block's (a participant's trials of one condition) recorded trials and each of its
+practice trials are the units of work (`trials.parts`: the recorded parts first),
+through `itcm.executor.execute` (local processes or Ray tasks); the recorded trials
+of a block run in order, since whether a further recorded repetition is needed
+depends on the outcome of the last. Each process keeps its loaded scene from part to
+part (`trials.loaded_scene`).
 """
 
 from __future__ import annotations
@@ -163,7 +164,7 @@ def _run(
     records: list[dict[str, Any]] = []
     with bar:
         parts_done = execute(
-            functools.partial(run_part, setup), parts(todo), workers, cluster=cluster
+            functools.partial(run_part, setup), parts(todo, p.practice), workers, cluster=cluster
         )
         for _, done in parts_done:
             records.extend(done)

@@ -89,8 +89,8 @@ def score_trial(record: dict[str, Any], bag: Path, scene: SceneSettings, pose: B
 
 
 class LoadedScene:
-    """The scene the trials of one block run in, loaded at the first trial that runs
-    and kept with its renderers: compiling the scene costs ~0.1 s, the head camera's
+    """The scene the trials of one process run in (`loaded_scene`), loaded at the first
+    trial that runs and kept with its renderers: compiling the scene costs ~0.1 s, the head camera's
     renderer (its GL context, the meshes and the shadow map uploaded) ~0.8 s of
     software GL, a sixth of the CPU time of the default experiment's average trial
     (42 s simulated at 8× real time). Each trial resets the scene to its own pose
@@ -191,54 +191,66 @@ RECORDED = "recorded"
 
 @dataclass(frozen=True)
 class Part:
-    """A block's practice trials or its recorded ones: apart, they are independent
-    (whether a recorded trial runs depends on the recorded ones before it only, and
-    every trial's seeds on its index), so they run as separate jobs.
+    """A job: one practice trial of a block, or all its recorded ones. Apart they are
+    independent (whether a recorded trial runs depends on the recorded ones before it
+    only, and every trial's seeds on its index), so they run as separate jobs.
 
     Attributes:
         block: the block; kind: `PRACTICE` or `RECORDED`.
+        trial: the practice trial's index j (a recorded part starts at `practice`).
     """
 
     block: Block
     kind: str
+    trial: int = 0
 
 
-def parts(todo: list[Block]) -> list[Part]:
-    """The jobs of `todo`: every recorded part first, then the practice parts (the
-    recorded parts' lengths depend on their failures; the practice parts, of a fixed
-    count of trials, fill the end, so no worker idles long while one runs a last long
-    part)."""
-    return [Part(b, RECORDED) for b in todo] + [Part(b, PRACTICE) for b in todo]
+def parts(todo: list[Block], practice: int) -> list[Part]:
+    """The jobs of `todo`: every recorded part first, then each of the `practice` practice
+    trials of each block on its own (the recorded parts' lengths depend on their
+    failures; the practice trials, one trial each, fill the end, so no worker idles
+    longer than about one trial while the other runs a last long part)."""
+    recorded = [Part(b, RECORDED) for b in todo]
+    return recorded + [Part(b, PRACTICE, j) for b in todo for j in range(practice)]
+
+
+_kept: list[LoadedScene] = []  # this process's scene (`loaded_scene`), at most one
+
+
+def loaded_scene(scenario: TrialScenario) -> LoadedScene:
+    """This process's `LoadedScene` of `scenario`: loaded at its first trial and kept
+    for the parts that follow in this process (any block's: each trial resets it to
+    its own pose, `LoadedScene`); a scene of another scenario is closed first."""
+    if _kept and _kept[0].scenario != scenario:
+        _kept.pop().close()
+    if not _kept:
+        _kept.append(LoadedScene(scenario))
+    return _kept[0]
 
 
 def run_part(setup: Setup, part: Part) -> list[dict[str, Any]]:
-    """The trials of one part in order, in one `LoadedScene`: the practice ones; or the
-    recorded ones until `repetitions` succeeded or `max_failures` failed."""
+    """The trials of one part in this process's loaded scene: its practice trial; or the
+    recorded ones in order until `repetitions` succeeded or `max_failures` failed."""
     p = setup.protocol
+    scene = loaded_scene(setup.scenario)
+    if part.kind == PRACTICE:
+        return [run_one(setup, part.block, part.trial, scene)]
     records, successes, failures = [], 0, 0
-    j = 0 if part.kind == PRACTICE else p.practice
-    scene = LoadedScene(setup.scenario)
-    try:
-        while (
-            j < p.practice
-            if part.kind == PRACTICE
-            else successes < p.repetitions and failures <= p.max_failures
-        ):
-            record = run_one(setup, part.block, j, scene)
-            records.append(record)
-            if part.kind == RECORDED:
-                successes += bool(record["row"]["success"])
-                failures += not record["row"]["success"]
-            j += 1
-    finally:
-        scene.close()
+    j = p.practice
+    while successes < p.repetitions and failures <= p.max_failures:
+        record = run_one(setup, part.block, j, scene)
+        records.append(record)
+        successes += bool(record["row"]["success"])
+        failures += not record["row"]["success"]
+        j += 1
     return records
 
 
 def run_block(setup: Setup, block: Block) -> list[dict[str, Any]]:
     """All trials of one block in order: the practice ones, then recorded ones until
     `repetitions` succeeded or `max_failures` failed (`run_part`)."""
-    return [r for kind in (PRACTICE, RECORDED) for r in run_part(setup, Part(block, kind))]
+    practice = [Part(block, PRACTICE, j) for j in range(setup.protocol.practice)]
+    return [r for part in (*practice, Part(block, RECORDED)) for r in run_part(setup, part)]
 
 
 def replay_inputs(record: dict[str, Any]) -> tuple[TrialScenario, BasePose, int, int, int]:
