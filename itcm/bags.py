@@ -27,6 +27,7 @@ The bags are rosbag2 format version 9, written with `rosbags`.
 
 from __future__ import annotations
 
+import collections
 import operator
 import os
 import shutil
@@ -64,6 +65,8 @@ _NS_PER_S = 1_000_000_000
 _MAX_STAMP_NS = (2**31) * _NS_PER_S  # builtin_interfaces/Time.sec is an int32
 _ROTATION_TOL = 1e-6
 _TYPESTORE = get_typestore(Stores.ROS2_HUMBLE)
+# rosbags' own statement of a message (`Sqlite3Writer.write`), for `BagWriter._insert`
+_INSERT = "INSERT INTO messages (topic_id, timestamp, data) VALUES(?, ?, ?)"
 _T = _TYPESTORE.types
 
 
@@ -256,6 +259,7 @@ class BagWriter:
             # every chunk. No fsync per chunk (a killed process loses nothing the
             # kernel holds); the final commit in close() is synced.
             self._db = self._writer.storage.conn if self.storage == "sqlite3" else None
+            self._cursor = self._writer.storage.cursor if self._db is not None else None
             if self._db is not None:
                 self._db.execute("PRAGMA synchronous=OFF")
             self._joint_states = self._writer.add_connection(
@@ -265,6 +269,30 @@ class BagWriter:
             self._writer = None
             shutil.rmtree(self.partial, ignore_errors=True)
             raise
+
+    def _commit_due(self, stamp: int) -> bool:
+        """Will `_commit_before(stamp)` commit (`stamp` [ns] starts a new chunk)?"""
+        return self._db is not None and self._chunk_end is not None and stamp >= self._chunk_end
+
+    def _insert(self, writer: Writer, rows: list[tuple[Connection, int, bytes]]) -> None:
+        """Write the messages (connection, stamp [ns], CDR bytes) in order, as
+        `Writer.write` of each does: with sqlite3 storage as one `executemany` on
+        rosbags' own cursor and statement, the writer's message counts and time range
+        updated as its `write` updates them (its per-message Python, 1.3 µs of the
+        3.9 µs a message took, with 2,150 messages a simulated second in a trial);
+        with mcap through `Writer.write`."""
+        if self._cursor is None:
+            for conn, stamp, data in rows:
+                writer.write(conn, stamp, data)
+            return
+        if not rows:
+            return
+        self._cursor.executemany(_INSERT, [(c.id, stamp, data) for c, stamp, data in rows])
+        for conn_id, n in collections.Counter(c.id for c, _, _ in rows).items():
+            writer.counts[conn_id] += n
+        stamps = [stamp for _, stamp, _ in rows]
+        writer.min_timestamp = min(writer.min_timestamp, *stamps)
+        writer.max_timestamp = max(writer.max_timestamp, *stamps)
 
     def _commit_before(self, stamp: int) -> None:
         """Commit what was written when `stamp` [ns] starts a new chunk."""
@@ -343,11 +371,16 @@ class BagWriter:
             for topic, frame, T in checked
         ]
         with uninterrupted():  # the messages and their count in the metadata, or none
+            conns = [(self._pose_connection(writer, topic), p) for topic, p in packed]
+            rows: list[tuple[Connection, int, bytes]] = []
             for k, (stamp, data) in enumerate(zip(stamps, messages, strict=False)):
+                if self._commit_due(stamp):
+                    self._insert(writer, rows)
+                    rows = []
                 self._commit_before(stamp)
-                writer.write(self._joint_states, stamp, data)
-                for topic, pose_messages in packed:
-                    writer.write(self._pose_connection(writer, topic), stamp, pose_messages[k])
+                rows.append((self._joint_states, stamp, data))
+                rows.extend((conn, stamp, pose_messages[k]) for conn, pose_messages in conns)
+            self._insert(writer, rows)
         if good < len(stamps):
             j = int(np.flatnonzero(~np.isfinite(q[good]))[0])
             raise InvalidSetting(
@@ -460,9 +493,12 @@ class BagWriter:
         joys = self._buttons_layout().pack(stamps, pressed)
         with uninterrupted():
             pose_conn, joy_conn = self._master or self._add_master(writer)
-            for stamp, pose, joy in zip(stamps, poses, joys, strict=True):
-                writer.write(pose_conn, stamp, pose)
-                writer.write(joy_conn, stamp, joy)
+            rows = [
+                row
+                for stamp, pose, joy in zip(stamps, poses, joys, strict=True)
+                for row in ((pose_conn, stamp, pose), (joy_conn, stamp, joy))
+            ]
+            self._insert(writer, rows)
 
     def _add_master(self, writer: Writer) -> tuple[Connection, Connection]:
         self._master = (
@@ -491,8 +527,7 @@ class BagWriter:
         self._commit_before(stamps[0])
         messages = self._pose_layout(frame_id).pack(stamps, _pose_values(T))
         with uninterrupted():
-            for stamp, data in zip(stamps, messages, strict=True):
-                writer.write(conn, stamp, data)
+            self._insert(writer, [(conn, t, m) for t, m in zip(stamps, messages, strict=True)])
 
     def _poses_of(self, topic: str, stamps: list[int], T: np.ndarray) -> np.ndarray:
         """`T` as (M, 4, 4) float64 finite rigid poses for `topic` at the M `stamps`, else

@@ -359,3 +359,32 @@ def test_pose_topics_round_trip_and_refuse_bad_poses(tmp_path: Path) -> None:
         R = Rotation.from_quat([o.x, o.y, o.z, o.w]).as_matrix()
         np.testing.assert_allclose(R, Tk[:3, :3], rtol=0, atol=1e-12)
         np.testing.assert_allclose([p.x, p.y, p.z], Tk[:3, 3], rtol=0, atol=1e-12)
+
+
+def test_messages_inserted_at_once_give_the_bytes_of_rosbags_own_writes(tmp_path: Path) -> None:
+    """With sqlite3 the messages go into rosbags' table in one `executemany` per call,
+    its counts and time range updated alongside; the bag (database and metadata.yaml,
+    chunk commits included) is the one `Writer.write` per message gives, for joint
+    states with their poses, master samples and a pose topic, over several chunks."""
+    stamps, q, dq = _stream(12, seconds=6.0)
+    n = len(stamps)
+    T = np.tile(np.eye(4), (n, 1, 1))
+    T[:, :3, :3] = Rotation.random(n, random_state=13).as_matrix()
+    T[:, :3, 3] = np.random.default_rng(14).uniform(-1.0, 1.0, (n, 3))
+    buttons = np.arange(n) % 2 == 0
+    for name, per_message in (("many", False), ("one", True)):
+        with BagWriter(tmp_path / name / "run", NAMES, chunk_s=0.5) as bag:
+            if per_message:
+                bag._cursor = None  # each message through rosbags' Writer.write
+            for k in range(0, n, 25):
+                window = slice(k, k + 25)
+                poses = [("/truth/tcp_pose", "base_footprint", T[window])]
+                bag.write_joint_states(stamps[window], q[window], dq[window], poses=poses)
+                bag.write_master_many(stamps[window], T[window], buttons[window], ~buttons[window])
+            bag.write_poses("/truth/cup_pose", "base_footprint", stamps[-3:] + 1, T[-3:])
+    many, one = tmp_path / "many" / "run", tmp_path / "one" / "run"
+    assert sorted(f.name for f in many.iterdir()) == ["metadata.yaml", "run.db3"]
+    for f in sorted(many.iterdir()):
+        assert f.read_bytes() == (one / f.name).read_bytes(), f.name
+    assert len(_messages(many, "/truth/tcp_pose")) == len(_messages(many, MASTER_POSE_TOPIC)) == n
+    assert "message_count: 3" in (many / "metadata.yaml").read_text()
