@@ -90,12 +90,12 @@ def score_trial(record: dict[str, Any], bag: Path, scene: SceneSettings, pose: B
 
 class LoadedScene:
     """The scene the trials of one process run in (`loaded_scene`), loaded at the first
-    trial that runs and kept with its renderers: compiling the scene costs ~0.1 s, the head camera's
-    renderer (its GL context, the meshes and the shadow map uploaded) ~0.8 s of
-    software GL, a sixth of the CPU time of the default experiment's average trial
-    (42 s simulated at 8× real time). Each trial resets the scene to its own pose
-    (`run_trial`'s `physics`), so a trial gives the same bytes whatever ran before
-    it."""
+    trial that runs and kept with its renderers: compiling the scene costs ~0.1 s, the
+    head camera's renderer (its GL context, the meshes and the shadow map uploaded)
+    ~0.8 s of software GL, a sixth of the CPU time of the default experiment's average
+    trial (42 s simulated at 8× real time). Each trial resets the scene to its own
+    pose (`run_trial`'s `physics`), so a trial gives the same bytes whatever ran
+    before it."""
 
     def __init__(self, scenario: TrialScenario) -> None:
         self.scenario = scenario
