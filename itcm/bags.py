@@ -296,12 +296,10 @@ class BagWriter:
 
     def _commit_before(self, stamp: int) -> None:
         """Commit what was written when `stamp` [ns] starts a new chunk."""
-        if self._db is None:
-            return
-        if self._chunk_end is not None and stamp < self._chunk_end:
-            return
-        if self._chunk_end is not None:
+        if self._commit_due(stamp):
             self._db.commit()
+        elif self._db is None or self._chunk_end is not None:
+            return  # no sqlite3 storage, or `stamp` within the chunk
         self._chunk_end = stamp + self._chunk_ns
 
     @property
