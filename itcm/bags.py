@@ -27,7 +27,7 @@ The bags are rosbag2 format version 9, written with `rosbags`.
 
 from __future__ import annotations
 
-import collections
+import functools
 import operator
 import os
 import shutil
@@ -65,9 +65,18 @@ _NS_PER_S = 1_000_000_000
 _MAX_STAMP_NS = (2**31) * _NS_PER_S  # builtin_interfaces/Time.sec is an int32
 _ROTATION_TOL = 1e-6
 _TYPESTORE = get_typestore(Stores.ROS2_HUMBLE)
-# rosbags' own statement of a message (`Sqlite3Writer.write`), for `BagWriter._insert`
-_INSERT = "INSERT INTO messages (topic_id, timestamp, data) VALUES(?, ?, ?)"
+# Rows per INSERT of the held messages (`BagWriter._flush`): 384 parameters of the
+# 999 every sqlite3 build allows; longer statements gain nothing more.
+_ROWS = 128
 _T = _TYPESTORE.types
+
+
+@functools.cache
+def _insert_statement(rows: int) -> str:
+    """rosbags' `INSERT` of a message (`Sqlite3Writer.write`) for `rows` messages at once."""
+    return "INSERT INTO messages (topic_id, timestamp, data) VALUES " + ", ".join(
+        ["(?, ?, ?)"] * rows
+    )
 
 
 def _stamp(stamp_ns: Any) -> int:
@@ -236,6 +245,7 @@ class BagWriter:
         self._no_values = np.zeros(0)
         self._no_axes = np.zeros(0, dtype=np.float32)
         self._layouts: dict[Any, _CdrLayout] = {}
+        self._pending: list[Any] = []  # (topic id, stamp, bytes) of each row not inserted
         self._writer: Writer | None = None
         try:
             # a signal while the bag is being created waits until it is open, and then
@@ -274,30 +284,61 @@ class BagWriter:
         """Will `_commit_before(stamp)` commit (`stamp` [ns] starts a new chunk)?"""
         return self._db is not None and self._chunk_end is not None and stamp >= self._chunk_end
 
-    def _insert(self, writer: Writer, rows: list[tuple[Connection, int, bytes]]) -> None:
-        """Write the messages (connection, stamp [ns], CDR bytes) in order, as
-        `Writer.write` of each does: with sqlite3 storage as one `executemany` on
-        rosbags' own cursor and statement, the writer's message counts and time range
-        updated as its `write` updates them (its per-message Python, 1.3 µs of the
-        3.9 µs a message took, with 2,150 messages a simulated second in a trial);
-        with mcap through `Writer.write`."""
+    def _add(
+        self,
+        writer: Writer,
+        stamps: list[int],
+        conns: Sequence[Connection],
+        data: Sequence[list[bytes]],
+    ) -> None:
+        """Write M samples of messages: at each of the M `stamps` [ns], in order, one
+        message on each of the R `conns`, `data[r][k]` the CDR bytes of sample k's on
+        `conns[r]`; the messages (connection, stamp, bytes) of `Writer.write` of each.
+
+        With sqlite3 storage they are held (`_pending`) and inserted at the next commit
+        (`_flush`); the writer's message counts and time range are updated now, as its
+        `write` updates them. Holding them loses nothing: a killed process loses what
+        was not committed either way, and the database's bytes depend only on the rows
+        inserted, in order, and the commits between them. With mcap storage (or
+        without the cursor) each goes through `Writer.write`.
+        """
+        if not stamps:
+            return
         if self._cursor is None:
-            for conn, stamp, data in rows:
-                writer.write(conn, stamp, data)
+            for k, stamp in enumerate(stamps):
+                for conn, messages in zip(conns, data, strict=True):
+                    writer.write(conn, stamp, messages[k])
             return
-        if not rows:
-            return
-        self._cursor.executemany(_INSERT, [(c.id, stamp, data) for c, stamp, data in rows])
-        for conn_id, n in collections.Counter(c.id for c, _, _ in rows).items():
-            writer.counts[conn_id] += n
-        stamps = [stamp for _, stamp, _ in rows]
-        writer.min_timestamp = min(writer.min_timestamp, *stamps)
-        writer.max_timestamp = max(writer.max_timestamp, *stamps)
+        m, width = len(stamps), 3 * len(conns)
+        values: list[Any] = [None] * (m * width)  # (topic id, stamp, bytes) of each row
+        for r, (conn, messages) in enumerate(zip(conns, data, strict=True)):
+            values[3 * r :: width] = [conn.id] * m
+            values[3 * r + 1 :: width] = stamps
+            values[3 * r + 2 :: width] = messages
+            writer.counts[conn.id] += m
+        self._pending += values
+        writer.min_timestamp = min(writer.min_timestamp, min(stamps))
+        writer.max_timestamp = max(writer.max_timestamp, max(stamps))
+
+    def _flush(self) -> None:
+        """Insert the held messages into rosbags' table, `_ROWS` rows per statement of
+        multi-row VALUES (the rows, in order, of one `INSERT` each: the same database
+        bytes as rosbags' `write`, at half the CPU time of one `executemany` row)."""
+        values, self._pending = self._pending, []
+        n = len(values) // 3
+        whole = n - n % _ROWS
+        statement = _insert_statement(_ROWS)
+        for k in range(0, 3 * whole, 3 * _ROWS):
+            self._cursor.execute(statement, values[k : k + 3 * _ROWS])
+        if whole < n:
+            self._cursor.execute(_insert_statement(n - whole), values[3 * whole :])
 
     def _commit_before(self, stamp: int) -> None:
         """Commit what was written when `stamp` [ns] starts a new chunk."""
         if self._commit_due(stamp):
-            self._db.commit()
+            with uninterrupted():
+                self._flush()
+                self._db.commit()
         elif self._db is None or self._chunk_end is not None:
             return  # no sqlite3 storage, or `stamp` within the chunk
         self._chunk_end = stamp + self._chunk_ns
@@ -369,16 +410,15 @@ class BagWriter:
             for topic, frame, T in checked
         ]
         with uninterrupted():  # the messages and their count in the metadata, or none
-            conns = [(self._pose_connection(writer, topic), p) for topic, p in packed]
-            rows: list[tuple[Connection, int, bytes]] = []
-            for k, (stamp, data) in enumerate(zip(stamps, messages, strict=False)):
+            conns = [self._joint_states, *(self._pose_connection(writer, t) for t, _ in packed)]
+            data = [messages, *(p for _, p in packed)]
+            start = 0
+            for k, stamp in enumerate(stamps[:good]):
                 if self._commit_due(stamp):
-                    self._insert(writer, rows)
-                    rows = []
+                    self._add(writer, stamps[start:k], conns, [d[start:k] for d in data])
+                    start = k
                 self._commit_before(stamp)
-                rows.append((self._joint_states, stamp, data))
-                rows.extend((conn, stamp, pose_messages[k]) for conn, pose_messages in conns)
-            self._insert(writer, rows)
+            self._add(writer, stamps[start:good], conns, [d[start:] for d in data])
         if good < len(stamps):
             j = int(np.flatnonzero(~np.isfinite(q[good]))[0])
             raise InvalidSetting(
@@ -490,13 +530,7 @@ class BagWriter:
         poses = self._pose_layout(MASTER_FRAME).pack(stamps, _pose_values(T))
         joys = self._buttons_layout().pack(stamps, pressed)
         with uninterrupted():
-            pose_conn, joy_conn = self._master or self._add_master(writer)
-            rows = [
-                row
-                for stamp, pose, joy in zip(stamps, poses, joys, strict=True)
-                for row in ((pose_conn, stamp, pose), (joy_conn, stamp, joy))
-            ]
-            self._insert(writer, rows)
+            self._add(writer, stamps, self._master or self._add_master(writer), [poses, joys])
 
     def _add_master(self, writer: Writer) -> tuple[Connection, Connection]:
         self._master = (
@@ -525,7 +559,7 @@ class BagWriter:
         self._commit_before(stamps[0])
         messages = self._pose_layout(frame_id).pack(stamps, _pose_values(T))
         with uninterrupted():
-            self._insert(writer, [(conn, t, m) for t, m in zip(stamps, messages, strict=True)])
+            self._add(writer, stamps, [conn], [messages])
 
     def _poses_of(self, topic: str, stamps: list[int], T: np.ndarray) -> np.ndarray:
         """`T` as (M, 4, 4) float64 finite rigid poses for `topic` at the M `stamps`, else
@@ -564,6 +598,7 @@ class BagWriter:
         if writer is None:
             return False
         if self._db is not None:
+            self._flush()
             self._db.commit()
             self._db.execute("PRAGMA synchronous=FULL")
         writer.close()

@@ -362,10 +362,12 @@ def test_pose_topics_round_trip_and_refuse_bad_poses(tmp_path: Path) -> None:
 
 
 def test_messages_inserted_at_once_give_the_bytes_of_rosbags_own_writes(tmp_path: Path) -> None:
-    """With sqlite3 the messages go into rosbags' table in one `executemany` per call,
-    its counts and time range updated alongside; the bag (database and metadata.yaml,
-    chunk commits included) is the one `Writer.write` per message gives, for joint
-    states with their poses, master samples and a pose topic, over several chunks."""
+    """With sqlite3 the messages are held until their chunk's commit and go into rosbags'
+    table by multi-row INSERTs (several of 128 rows per chunk here, and a shorter
+    one), its counts and time range updated alongside; the bag (database and
+    metadata.yaml, chunk commits included) is the one `Writer.write` per message gives,
+    for joint states with their poses, master samples and a pose topic, over several
+    chunks."""
     stamps, q, dq = _stream(12, seconds=6.0)
     n = len(stamps)
     T = np.tile(np.eye(4), (n, 1, 1))
@@ -373,7 +375,7 @@ def test_messages_inserted_at_once_give_the_bytes_of_rosbags_own_writes(tmp_path
     T[:, :3, 3] = np.random.default_rng(14).uniform(-1.0, 1.0, (n, 3))
     buttons = np.arange(n) % 2 == 0
     for name, per_message in (("many", False), ("one", True)):
-        with BagWriter(tmp_path / name / "run", NAMES, chunk_s=0.5) as bag:
+        with BagWriter(tmp_path / name / "run", NAMES, chunk_s=1.5) as bag:
             if per_message:
                 bag._cursor = None  # each message through rosbags' Writer.write
             for k in range(0, n, 25):
