@@ -23,9 +23,13 @@ retreat are None and the metrics run to the last sample.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import sqlite3
 import struct
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
+from operator import itemgetter
 from pathlib import Path
 from typing import Any
 
@@ -37,13 +41,15 @@ from rosbags.typesys import Stores, get_typestore
 from scipy import signal
 from scipy.spatial.transform import Rotation
 
-from itcm.bags import MASTER_BUTTONS_TOPIC, MASTER_POSE_TOPIC, POSE_TYPE
+from itcm.bags import JOY_TYPE, MASTER_BUTTONS_TOPIC, MASTER_POSE_TOPIC, POSE_TYPE
 from itcm.errors import InvalidRecording, InvalidSetting
-from itcm.recording import cdr_order, header_stamps, load_recording
+from itcm.recording import cdr_order, header_stamps, load_recording, sqlite_files
 from itcm.robot import TCP_FRAME, TiagoKinematics
 
 _NS_PER_S = 1_000_000_000
 _MIN_SAMPLES = 16  # sosfiltfilt pads 3·(2·sections + 1) samples at each end
+_MASTER_TYPES = {MASTER_POSE_TOPIC: POSE_TYPE, MASTER_BUTTONS_TOPIC: JOY_TYPE}
+_ROS2 = get_typestore(Stores.ROS2_HUMBLE)
 
 
 @dataclass(frozen=True)
@@ -153,7 +159,9 @@ def read_master(path: str | Path) -> MasterSignals:
 
     Buttons are matched to each pose by their last value at or before the pose's
     stamp (zero-order hold; poses before the first button message take its values), so
-    the two topics may be sampled apart.
+    the two topics may be sampled apart. A ROS 2 bag in one sqlite3 database is read
+    with sqlite3 (`_sqlite_master`), any other through rosbags (`_rosbags_master`):
+    the same numbers, bit for bit.
 
     Raises:
         InvalidRecording: the bag is unreadable, lacks a topic, has fewer than 16
@@ -163,31 +171,7 @@ def read_master(path: str | Path) -> MasterSignals:
     path = Path(path)
     if not path.exists():
         raise InvalidRecording(f"{path}: bag not found")
-    store = get_typestore(Stores.ROS1_NOETIC if path.suffix == ".bag" else Stores.ROS2_HUMBLE)
-    try:
-        with AnyReader([path], default_typestore=store) as reader:
-            conns = {c.topic: c for c in reader.connections}
-            missing = [t for t in (MASTER_POSE_TOPIC, MASTER_BUTTONS_TOPIC) if t not in conns]
-            if missing:
-                raise InvalidRecording(
-                    f"{path}: no topic {missing}; the bag has {sorted(reader.topics)}"
-                )
-            raw: dict[str, tuple[list[int], list[bytes]]] = {t: ([], []) for t in conns}
-            wanted = [conns[MASTER_POSE_TOPIC], conns[MASTER_BUTTONS_TOPIC]]
-            for conn, log_ns, message in reader.messages(connections=wanted):
-                raw[conn.topic][0].append(log_ns)
-                raw[conn.topic][1].append(message)
-            try:
-                pose_ns, poses = _decode(reader, conns[MASTER_POSE_TOPIC], *raw[MASTER_POSE_TOPIC])
-                button_ns, buttons = _decode(
-                    reader, conns[MASTER_BUTTONS_TOPIC], *raw[MASTER_BUTTONS_TOPIC]
-                )
-            except InvalidRecording as err:
-                raise InvalidRecording(f"{path}: {err}") from err
-    except InvalidRecording:
-        raise
-    except (AnyReaderError, ReaderError, SerdeError, struct.error, OSError, ValueError) as err:
-        raise InvalidRecording(f"{path}: not a readable bag: {type(err).__name__}: {err}") from err
+    (pose_ns, poses), (button_ns, buttons) = _sqlite_master(path) or _rosbags_master(path)
     if button_ns.size and buttons.shape[1] < 2:
         raise InvalidRecording(
             f"{path}: {MASTER_BUTTONS_TOPIC} at stamp {button_ns[0]} ns has "
@@ -225,6 +209,88 @@ def read_master(path: str | Path) -> MasterSignals:
     )
 
 
+# (stamps (N,) [ns], values (N, K)) of a master topic as `_decode` gives them
+_Topic = tuple[np.ndarray, np.ndarray]
+
+
+def _sqlite_master(path: Path) -> tuple[_Topic, _Topic] | None:
+    """The master topics (`_decode`d) of a ROS 2 bag in one uncompressed sqlite3
+    database, read with sqlite3 itself; None for any other bag, or one this reading
+    does not take (a topic missing or of another type, a database sqlite3 or the CDR
+    decoding refuses): `_rosbags_master` reads it then, and says what is wrong.
+
+    Why not rosbags' reader: on opening it parses the YAML metadata, counts the
+    messages of every topic and builds the bag's message types, and it yields each
+    message through Python generators (`read_master` of a 34-s trial's bag, as every
+    trial of the experiment is scored: 0.17 s of CPU through it, 0.08 s so). The messages are
+    those it reads, in its order: each topic's rows by log time, ties in insertion
+    order (its query's `ORDER BY timestamp` runs on the timestamp index, whose ties
+    are in row order).
+    """
+    try:
+        files = sqlite_files(path) if path.is_dir() else None
+    except InvalidRecording:
+        return None
+    if files is None or len(files) != 1 or not files[0].is_file():
+        return None
+    uri = f"{files[0].resolve().as_uri()}?mode=ro&immutable=1"  # never creates or locks it
+    try:
+        with contextlib.closing(sqlite3.connect(uri, uri=True)) as con:
+            topics = con.execute("SELECT id, name, type FROM topics").fetchall()
+            ids: dict[str, int] = {}
+            for name, msgtype in _MASTER_TYPES.items():
+                found = [(topic_id, kind) for topic_id, n, kind in topics if n == name]
+                if len(found) != 1 or found[0][1] != msgtype:
+                    return None
+                ids[name] = found[0][0]
+            query = "SELECT timestamp, data FROM messages WHERE topic_id = ? ORDER BY id"
+            decoded = []
+            for topic, topic_id in ids.items():
+                rows = con.execute(query, (topic_id,)).fetchall()
+                log_ns = np.fromiter(map(itemgetter(0), rows), np.int64, count=len(rows))
+                raws = list(map(itemgetter(1), rows))
+                if (np.diff(log_ns) < 0).any():  # rows in log time order, ties as inserted
+                    order = np.argsort(log_ns, kind="stable")
+                    log_ns, raws = log_ns[order], [raws[k] for k in order.tolist()]
+                msgtype = _MASTER_TYPES[topic]
+                decoded.append(_decode(_ROS2.deserialize_cdr, topic, msgtype, log_ns, raws))
+    except InvalidRecording as err:
+        raise InvalidRecording(f"{path}: {err}") from err
+    except (sqlite3.Error, SerdeError, struct.error, ValueError, TypeError, IndexError):
+        return None
+    return decoded[0], decoded[1]
+
+
+def _rosbags_master(path: Path) -> tuple[_Topic, _Topic]:
+    """The master topics (`_decode`d) of any bag rosbags reads (ROS 1 or 2, any
+    storage), else `InvalidRecording`."""
+    store = get_typestore(Stores.ROS1_NOETIC if path.suffix == ".bag" else Stores.ROS2_HUMBLE)
+    try:
+        with AnyReader([path], default_typestore=store) as reader:
+            conns = {c.topic: c for c in reader.connections}
+            missing = [t for t in (MASTER_POSE_TOPIC, MASTER_BUTTONS_TOPIC) if t not in conns]
+            if missing:
+                raise InvalidRecording(
+                    f"{path}: no topic {missing}; the bag has {sorted(reader.topics)}"
+                )
+            raw: dict[str, tuple[list[int], list[bytes]]] = {t: ([], []) for t in conns}
+            wanted = [conns[MASTER_POSE_TOPIC], conns[MASTER_BUTTONS_TOPIC]]
+            for conn, log_ns, message in reader.messages(connections=wanted):
+                raw[conn.topic][0].append(log_ns)
+                raw[conn.topic][1].append(message)
+            try:
+                poses, buttons = (
+                    _decode(reader.deserialize, c.topic, c.msgtype, *raw[c.topic]) for c in wanted
+                )
+            except InvalidRecording as err:
+                raise InvalidRecording(f"{path}: {err}") from err
+    except InvalidRecording:
+        raise
+    except (AnyReaderError, ReaderError, SerdeError, struct.error, OSError, ValueError) as err:
+        raise InvalidRecording(f"{path}: not a readable bag: {type(err).__name__}: {err}") from err
+    return poses, buttons
+
+
 def _values(msg: Any) -> list[float]:
     """A message's numbers `read_master` keeps: a pose's x y z, qx qy qz qw; a Joy's
     buttons."""
@@ -235,8 +301,12 @@ def _values(msg: Any) -> list[float]:
 
 
 def _decode(
-    reader: AnyReader, conn: Any, log_ns: list[int], raws: list[bytes]
-) -> tuple[np.ndarray, np.ndarray]:
+    deserialize: Callable[[bytes, str], Any],
+    topic: str,
+    msgtype: str,
+    log_ns: Sequence[int] | np.ndarray,
+    raws: list[bytes],
+) -> _Topic:
     """Stamps (N,) [ns] (the log time where a header stamp is 0) and values (N, K) of
     one topic's serialised messages (`_values`; a Joy's K its button count).
 
@@ -251,15 +321,15 @@ def _decode(
     """
     times = np.array(log_ns, dtype=np.int64)
     if not raws:
-        return times, np.zeros((0, 7 if conn.msgtype == POSE_TYPE else 2))
-    first = reader.deserialize(raws[0], conn.msgtype)
+        return times, np.zeros((0, 7 if msgtype == POSE_TYPE else 2))
+    first = deserialize(raws[0], msgtype)
     kept = np.array(_values(first))
-    tail = 8 * kept.size if conn.msgtype == POSE_TYPE else 4 * kept.size
+    tail = 8 * kept.size if msgtype == POSE_TYPE else 4 * kept.size
     length = len(raws[0])
     order = cdr_order(raws[0])
     cdr = order is not None and tail <= length - 12
     data = np.zeros((0, length), np.uint8)
-    if cdr and all(len(r) == length for r in raws):
+    if cdr and set(map(len, raws)) == {length}:
         data = np.frombuffer(b"".join(raws), np.uint8).reshape(-1, length)
         same = (data[:, :4] == data[0, :4]).all() and (
             data[:, 12 : length - tail] == data[0, 12 : length - tail]
@@ -267,22 +337,22 @@ def _decode(
         if not same:
             data = data[:0]
     if not len(data):
-        msgs = [first, *(reader.deserialize(r, conn.msgtype) for r in raws[1:])]
+        msgs = [first, *(deserialize(r, msgtype) for r in raws[1:])]
         head = np.array([m.header.stamp.sec * _NS_PER_S + m.header.stamp.nanosec for m in msgs])
         values = [_values(m) for m in msgs]
         short = [i for i, v in enumerate(values) if len(v) < 2]
         if short:
             raise InvalidRecording(
-                f"{conn.topic} at stamp {head[short[0]] or times[short[0]]} ns has "
+                f"{topic} at stamp {head[short[0]] or times[short[0]]} ns has "
                 f"{len(values[short[0]])} buttons, needs [coupled, gripper]"
             )
-        width = 7 if conn.msgtype == POSE_TYPE else 2
+        width = 7 if msgtype == POSE_TYPE else 2
         return np.where(head != 0, head, times), np.array([v[:width] for v in values], float)
     head = header_stamps(data, order)
-    kind = order + ("f8" if conn.msgtype == POSE_TYPE else "i4")
+    kind = order + ("f8" if msgtype == POSE_TYPE else "i4")
     values = data[:, length - tail :].copy().view(kind).astype(float)
     if not np.array_equal(values[0], kept):
-        raise InvalidRecording(f"{conn.topic}: the messages are not the CDR rosbags reads")
+        raise InvalidRecording(f"{topic}: the messages are not the CDR rosbags reads")
     return np.where(head != 0, head, times), values
 
 

@@ -370,7 +370,7 @@ def _decode(
     return list(layout_ids), keys, stamps, flat, offsets
 
 
-def _sqlite_files(path: Path) -> list[Path] | None:
+def sqlite_files(path: Path) -> list[Path] | None:
     """The database files of a ROS 2 bag folder in uncompressed sqlite3 storage, else None."""
     try:
         info = YAML(typ="safe").load((path / "metadata.yaml").read_text())
@@ -478,7 +478,7 @@ def _read_bag(path: Path, topic: str, ros1: bool) -> _Messages:
     """
     kind = "ROS 1" if ros1 else "ROS 2"
     try:
-        files = None if ros1 else _sqlite_files(path)
+        files = None if ros1 else sqlite_files(path)
         if files is None:
             raws, log_times, have = _rosbags_messages(path, topic, ros1)
         else:

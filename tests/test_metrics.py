@@ -16,6 +16,8 @@ from itcm.errors import InvalidRecording, InvalidSetting
 from itcm.metrics import (
     MasterSignals,
     MetricSettings,
+    _rosbags_master,
+    _sqlite_master,
     bag_metrics,
     cumulative_steering_angle,
     cumulative_steering_translation,
@@ -265,3 +267,77 @@ def test_the_master_topics_read_in_bulk_equal_rosbags_message_by_message(tmp_pat
     )
     np.testing.assert_array_equal(np.column_stack([m.coupled, m.gripper]), np.array(joys, bool))
     np.testing.assert_array_equal(m.t, np.arange(n) / 1000)
+
+
+def _same_topics(a: tuple, b: tuple) -> bool:
+    """Two `(stamps, values)` pairs per topic equal bit for bit, dtypes and shapes too."""
+    return all(
+        x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
+        for topic_a, topic_b in zip(a, b, strict=True)
+        for x, y in zip(topic_a, topic_b, strict=True)
+    )
+
+
+@pytest.mark.parametrize("odd_frame", [None, 57])
+def test_the_master_topics_read_with_sqlite3_equal_rosbags_reader(tmp_path, kin, odd_frame):
+    """`_sqlite_master` (rows selected with sqlite3) against `_rosbags_master` (rosbags'
+    reader): bit-identical stamps and values for a trial's bag; and for a bag whose
+    log times are out of order, tie, and stand in for zero header stamps, with a
+    message of another layout (read one by one) or none."""
+    trial_bag(tmp_path / "trial", kin)
+    fast = _sqlite_master(tmp_path / "trial")
+    assert fast is not None and _same_topics(fast, _rosbags_master(tmp_path / "trial"))
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    types = store.types
+    rng = np.random.default_rng(8)
+    n = 60
+    log_ns = T0_NS + 1_000_000 * rng.integers(0, 20, n)  # unsorted, many ties
+    quat = Rotation.random(n, random_state=8).as_quat()
+    with Writer(tmp_path / "b", version=Writer.VERSION_LATEST) as w:
+        pose_c = w.add_connection("/master/pose", "geometry_msgs/msg/PoseStamped", typestore=store)
+        joy_c = w.add_connection("/master/buttons", "sensor_msgs/msg/Joy", typestore=store)
+        for k in range(n):
+            ns = 0 if k % 7 == 3 else T0_NS + 1_000_000 * k  # zero: the log time counts
+            stamp = types["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
+            frame = "a_longer_frame_id" if k == odd_frame else "master_base"
+            head = types["std_msgs/msg/Header"](stamp=stamp, frame_id=frame)
+            pose = types["geometry_msgs/msg/PoseStamped"](
+                header=head,
+                pose=types["geometry_msgs/msg/Pose"](
+                    position=types["geometry_msgs/msg/Point"](*rng.normal(size=3)),
+                    orientation=types["geometry_msgs/msg/Quaternion"](*quat[k]),
+                ),
+            )
+            buttons = rng.integers(0, 2, 2).astype(np.int32)
+            joy = types["sensor_msgs/msg/Joy"](
+                header=head, axes=np.zeros(0, np.float32), buttons=buttons
+            )
+            w.write(pose_c, int(log_ns[k]), store.serialize_cdr(pose, pose_c.msgtype))
+            w.write(joy_c, int(log_ns[k]), store.serialize_cdr(joy, joy_c.msgtype))
+    fast = _sqlite_master(tmp_path / "b")
+    assert fast is not None and _same_topics(fast, _rosbags_master(tmp_path / "b"))
+
+
+def test_bags_sqlite3_does_not_take_are_read_by_rosbags(tmp_path):
+    """An mcap bag, a master topic of another type: `_sqlite_master` declines, and
+    `read_master` reads the first through rosbags and names the second's fault."""
+    n = 40
+    T = np.tile(np.eye(4), (n, 1, 1))
+    T[:, :3, 3] = np.linspace(0, 0.1, n)[:, None]
+    stamps = T0_NS + 1_000_000 * np.arange(n)
+    on = np.ones(n, bool)
+    for storage in ("sqlite3", "mcap"):
+        with BagWriter(tmp_path / storage, (LIFT_JOINT,), storage=storage) as bag:
+            bag.write_master_many(stamps, T, on, ~on)
+    assert _sqlite_master(tmp_path / "mcap") is None
+    assert _same_topics(
+        _rosbags_master(tmp_path / "mcap"), _sqlite_master(tmp_path / "sqlite3") or ()
+    )
+    np.testing.assert_array_equal(read_master(tmp_path / "mcap").position, T[:, :3, 3])
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    with Writer(tmp_path / "odd", version=Writer.VERSION_LATEST) as w:
+        w.add_connection("/master/pose", "geometry_msgs/msg/PoseStamped", typestore=store)
+        w.add_connection("/master/buttons", "std_msgs/msg/String", typestore=store)
+    assert _sqlite_master(tmp_path / "odd") is None
+    with pytest.raises(InvalidRecording, match="master poses"):
+        read_master(tmp_path / "odd")
