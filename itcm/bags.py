@@ -32,10 +32,10 @@ import operator
 import os
 import shutil
 import struct
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import Any, Self
+from typing import Any, NamedTuple, Self
 
 import numpy as np
 from rosbags.interfaces import Connection
@@ -202,6 +202,23 @@ class _CdrLayout:
         return [data[k * n : (k + 1) * n] for k in range(m)]
 
 
+class _Messages(NamedTuple):
+    """One connection's messages of M samples, as held until they are packed.
+
+    Attributes:
+        conn: the connection.
+        layout: their CDR layout.
+        values: the layout's field values, (M, size) each; with `poses`, the one
+            (M, 4, 4) poses [m] whose `_pose_values` are its field.
+        poses: `values` holds poses.
+    """
+
+    conn: Connection
+    layout: _CdrLayout
+    values: tuple[np.ndarray, ...]
+    poses: bool = False
+
+
 class BagWriter:
     """A ROS 2 bag being recorded; use as a context manager.
 
@@ -245,7 +262,8 @@ class BagWriter:
         self._no_values = np.zeros(0)
         self._no_axes = np.zeros(0, dtype=np.float32)
         self._layouts: dict[Any, _CdrLayout] = {}
-        self._pending: list[Any] = []  # (topic id, stamp, bytes) of each row not inserted
+        # the blocks of messages held until the next commit: (M stamps, their messages)
+        self._pending: list[tuple[list[int], tuple[_Messages, ...]]] = []
         self._writer: Writer | None = None
         try:
             # a signal while the bag is being created waits until it is open, and then
@@ -284,47 +302,47 @@ class BagWriter:
         """Will `_commit_before(stamp)` commit (`stamp` [ns] starts a new chunk)?"""
         return self._db is not None and self._chunk_end is not None and stamp >= self._chunk_end
 
-    def _add(
-        self,
-        writer: Writer,
-        stamps: list[int],
-        conns: Sequence[Connection],
-        data: Sequence[list[bytes]],
-    ) -> None:
-        """Write M samples of messages: at each of the M `stamps` [ns], in order, one
-        message on each of the R `conns`, `data[r][k]` the CDR bytes of sample k's on
-        `conns[r]`; the messages (connection, stamp, bytes) of `Writer.write` of each.
+    def _add(self, writer: Writer, stamps: list[int], messages: Sequence[_Messages]) -> None:
+        """Write M samples: at each of the M `stamps` [ns], in order, the sample's message
+        on each of the `messages`' connections (the messages of `Writer.write` of each).
 
-        With sqlite3 storage they are held (`_pending`) and inserted at the next commit
-        (`_flush`); the writer's message counts and time range are updated now, as its
-        `write` updates them. Holding them loses nothing: a killed process loses what
-        was not committed either way, and the database's bytes depend only on the rows
-        inserted, in order, and the commits between them. With mcap storage (or
-        without the cursor) each goes through `Writer.write`.
+        With sqlite3 storage they are held (`_pending`) until the next commit, and
+        packed and inserted then (`_flush`): a killed process loses what was not
+        committed either way, and the database's bytes depend only on the rows inserted,
+        in order, and the commits between them. With mcap storage (or without the
+        cursor) they are written at once.
         """
-        if not stamps:
-            return
+        if stamps:
+            self._pending.append((stamps, tuple(messages)))
         if self._cursor is None:
-            for k, stamp in enumerate(stamps):
-                for conn, messages in zip(conns, data, strict=True):
-                    writer.write(conn, stamp, messages[k])
-            return
-        m, width = len(stamps), 3 * len(conns)
-        values: list[Any] = [None] * (m * width)  # (topic id, stamp, bytes) of each row
-        for r, (conn, messages) in enumerate(zip(conns, data, strict=True)):
-            values[3 * r :: width] = [conn.id] * m
-            values[3 * r + 1 :: width] = stamps
-            values[3 * r + 2 :: width] = messages
-            writer.counts[conn.id] += m
-        self._pending += values
-        writer.min_timestamp = min(writer.min_timestamp, min(stamps))
-        writer.max_timestamp = max(writer.max_timestamp, max(stamps))
+            self._flush(writer)
 
-    def _flush(self) -> None:
-        """Insert the held messages into rosbags' table, `_ROWS` rows per statement of
-        multi-row VALUES (the rows, in order, of one `INSERT` each: the same database
-        bytes as rosbags' `write`, at half the CPU time of one `executemany` row)."""
-        values, self._pending = self._pending, []
+    def _flush(self, writer: Writer) -> None:
+        """Pack the held messages (`_pack`) and write them in order: with sqlite3 storage
+        into rosbags' table, `_ROWS` rows per statement of multi-row VALUES (the rows,
+        in order, of one `INSERT` each: the database bytes of rosbags' `write`, at half
+        the CPU time of one `executemany` row), the writer's message counts and time
+        range updated as its `write` updates them; else through `Writer.write`."""
+        blocks, self._pending = self._pending, []
+        packed = self._pack(blocks)
+        if self._cursor is None:
+            for (stamps, messages), data in zip(blocks, packed, strict=True):
+                for k, stamp in enumerate(stamps):
+                    for msg, raws in zip(messages, data, strict=True):
+                        writer.write(msg.conn, stamp, raws[k])
+            return
+        values: list[Any] = []  # (topic id, stamp, bytes) of each row
+        for (stamps, messages), data in zip(blocks, packed, strict=True):
+            m, width = len(stamps), 3 * len(messages)
+            rows: list[Any] = [None] * (m * width)
+            for r, (msg, raws) in enumerate(zip(messages, data, strict=True)):
+                rows[3 * r :: width] = [msg.conn.id] * m
+                rows[3 * r + 1 :: width] = stamps
+                rows[3 * r + 2 :: width] = raws
+                writer.counts[msg.conn.id] += m
+            values += rows
+            writer.min_timestamp = min(writer.min_timestamp, min(stamps))
+            writer.max_timestamp = max(writer.max_timestamp, max(stamps))
         n = len(values) // 3
         whole = n - n % _ROWS
         statement = _insert_statement(_ROWS)
@@ -333,11 +351,40 @@ class BagWriter:
         if whole < n:
             self._cursor.execute(_insert_statement(n - whole), values[3 * whole :])
 
+    @staticmethod
+    def _pack(blocks: list[tuple[list[int], tuple[_Messages, ...]]]) -> list[list[list[bytes]]]:
+        """The CDR bytes of the blocks' messages: for each block, for each of its
+        `_Messages`, the bytes of each of its samples.
+
+        Every pose of the blocks is turned into its quaternion by one `_pose_values`
+        (scipy's `from_matrix` converts each matrix on its own, so a stack gives each
+        matrix's bits of a call of its own, and a call costs ~90 µs beside 0.6 µs a
+        matrix), and the messages of each layout are packed by one `_CdrLayout.pack`.
+        """
+        poses = [msg.values[0] for _, messages in blocks for msg in messages if msg.poses]
+        quats = iter(())
+        if poses:
+            bounds = np.cumsum([len(T) for T in poses])[:-1]
+            quats = iter(np.split(_pose_values(np.concatenate(poses)), bounds))
+        items: dict[_CdrLayout, list[tuple[list[int], tuple[np.ndarray, ...]]]] = {}
+        for stamps, messages in blocks:
+            for msg in messages:
+                values = (next(quats),) if msg.poses else msg.values
+                items.setdefault(msg.layout, []).append((stamps, values))
+        packed: dict[_CdrLayout, Iterator[list[bytes]]] = {}
+        for layout, group in items.items():
+            stamps = [stamp for block_stamps, _ in group for stamp in block_stamps]
+            fields = [np.concatenate(field) for field in zip(*(v for _, v in group), strict=True)]
+            raws = layout.pack(stamps, *fields)
+            ends = np.cumsum([len(block_stamps) for block_stamps, _ in group]).tolist()
+            packed[layout] = iter([raws[a:b] for a, b in zip([0, *ends], ends, strict=False)])
+        return [[next(packed[msg.layout]) for msg in messages] for _, messages in blocks]
+
     def _commit_before(self, stamp: int) -> None:
         """Commit what was written when `stamp` [ns] starts a new chunk."""
         if self._commit_due(stamp):
             with uninterrupted():
-                self._flush()
+                self._flush(self._open_writer())
                 self._db.commit()
         elif self._db is None or self._chunk_end is not None:
             return  # no sqlite3 storage, or `stamp` within the chunk
@@ -404,21 +451,26 @@ class BagWriter:
         finite = np.isfinite(q).all(axis=1)
         good = len(stamps) if finite.all() else int(np.argmin(finite))
         layout = self._joint_state_layout(velocities is not None, efforts is not None)
-        messages = layout.pack(stamps[:good], *(v[:good] for v in values))
-        packed = [
-            (topic, self._pose_layout(frame).pack(stamps[:good], _pose_values(T[:good])))
-            for topic, frame, T in checked
-        ]
         with uninterrupted():  # the messages and their count in the metadata, or none
-            conns = [self._joint_states, *(self._pose_connection(writer, t) for t, _ in packed)]
-            data = [messages, *(p for _, p in packed)]
+            topics = [
+                (self._pose_connection(writer, topic), self._pose_layout(frame), T)
+                for topic, frame, T in checked
+            ]
+
+            def block(a: int, b: int) -> list[_Messages]:
+                """The messages of samples a … b-1, copied (they are packed later)."""
+                return [
+                    _Messages(self._joint_states, layout, tuple(v[a:b].copy() for v in values)),
+                    *(_Messages(c, pl, (T[a:b].copy(),), poses=True) for c, pl, T in topics),
+                ]
+
             start = 0
             for k, stamp in enumerate(stamps[:good]):
                 if self._commit_due(stamp):
-                    self._add(writer, stamps[start:k], conns, [d[start:k] for d in data])
+                    self._add(writer, stamps[start:k], block(start, k))
                     start = k
                 self._commit_before(stamp)
-            self._add(writer, stamps[start:good], conns, [d[start:] for d in data])
+            self._add(writer, stamps[start:good], block(start, good))
         if good < len(stamps):
             j = int(np.flatnonzero(~np.isfinite(q[good]))[0])
             raise InvalidSetting(
@@ -527,10 +579,12 @@ class BagWriter:
             return
         self._commit_before(stamps[0])
         pressed = buttons.astype(bool).astype(np.int32)
-        poses = self._pose_layout(MASTER_FRAME).pack(stamps, _pose_values(T))
-        joys = self._buttons_layout().pack(stamps, pressed)
         with uninterrupted():
-            self._add(writer, stamps, self._master or self._add_master(writer), [poses, joys])
+            pose_conn, joy_conn = self._master or self._add_master(writer)
+            pose = _Messages(pose_conn, self._pose_layout(MASTER_FRAME), (T.copy(),), poses=True)
+            self._add(
+                writer, stamps, [pose, _Messages(joy_conn, self._buttons_layout(), (pressed,))]
+            )
 
     def _add_master(self, writer: Writer) -> tuple[Connection, Connection]:
         self._master = (
@@ -557,9 +611,9 @@ class BagWriter:
         if not stamps:
             return
         self._commit_before(stamps[0])
-        messages = self._pose_layout(frame_id).pack(stamps, _pose_values(T))
+        poses = _Messages(conn, self._pose_layout(frame_id), (T.copy(),), poses=True)
         with uninterrupted():
-            self._add(writer, stamps, [conn], [messages])
+            self._add(writer, stamps, [poses])
 
     def _poses_of(self, topic: str, stamps: list[int], T: np.ndarray) -> np.ndarray:
         """`T` as (M, 4, 4) float64 finite rigid poses for `topic` at the M `stamps`, else
@@ -598,7 +652,7 @@ class BagWriter:
         if writer is None:
             return False
         if self._db is not None:
-            self._flush()
+            self._flush(writer)
             self._db.commit()
             self._db.execute("PRAGMA synchronous=FULL")
         writer.close()

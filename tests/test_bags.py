@@ -362,17 +362,21 @@ def test_pose_topics_round_trip_and_refuse_bad_poses(tmp_path: Path) -> None:
 
 
 def test_messages_inserted_at_once_give_the_bytes_of_rosbags_own_writes(tmp_path: Path) -> None:
-    """With sqlite3 the messages are held until their chunk's commit and go into rosbags'
-    table by multi-row INSERTs (several of 128 rows per chunk here, and a shorter
-    one), its counts and time range updated alongside; the bag (database and
-    metadata.yaml, chunk commits included) is the one `Writer.write` per message gives,
-    for joint states with their poses, master samples and a pose topic, over several
-    chunks."""
+    """With sqlite3 the messages are held until their chunk's commit, packed then (the
+    chunk's poses in one quaternion conversion) and go into rosbags' table by
+    multi-row INSERTs (several of 128 rows per chunk here, and a shorter one), its
+    counts and time range updated alongside; the bag (database and metadata.yaml,
+    chunk commits included) is the one `Writer.write` per message, each call's poses
+    converted on their own, gives: for joint states with their poses, master samples
+    and a pose topic, over several chunks, with rotations that scipy takes as they
+    are and ones it orthogonalises (1e-9 off)."""
     stamps, q, dq = _stream(12, seconds=6.0)
     n = len(stamps)
+    rng = np.random.default_rng(14)
     T = np.tile(np.eye(4), (n, 1, 1))
     T[:, :3, :3] = Rotation.random(n, random_state=13).as_matrix()
-    T[:, :3, 3] = np.random.default_rng(14).uniform(-1.0, 1.0, (n, 3))
+    T[::2, :3, :3] += rng.uniform(-1e-9, 1e-9, (len(T[::2]), 3, 3))
+    T[:, :3, 3] = rng.uniform(-1.0, 1.0, (n, 3))
     buttons = np.arange(n) % 2 == 0
     for name, per_message in (("many", False), ("one", True)):
         with BagWriter(tmp_path / name / "run", NAMES, chunk_s=1.5) as bag:
@@ -390,3 +394,20 @@ def test_messages_inserted_at_once_give_the_bytes_of_rosbags_own_writes(tmp_path
         assert f.read_bytes() == (one / f.name).read_bytes(), f.name
     assert len(_messages(many, "/truth/tcp_pose")) == len(_messages(many, MASTER_POSE_TOPIC)) == n
     assert "message_count: 3" in (many / "metadata.yaml").read_text()
+
+
+def test_held_messages_keep_the_values_of_their_call(tmp_path: Path) -> None:
+    """Messages are packed at the chunk's commit; arrays the caller changes after its
+    call (a reused buffer) do not change what was written."""
+    stamps, q, _ = _stream(15, seconds=0.2)
+    buffer_q, buffer_T = q[:1].copy(), np.eye(4)[None].copy()
+    with BagWriter(tmp_path / "run", NAMES) as bag:
+        for k, t in enumerate(stamps.tolist()):
+            buffer_q[:], buffer_T[0, :3, 3] = q[k], k
+            bag.write_joint_states([t], buffer_q, poses=[("/truth/tcp_pose", "world", buffer_T)])
+            bag.write_master_many([t], buffer_T, [True], [False])
+            bag.write_poses("/truth/cup_pose", "world", [t], buffer_T)
+    np.testing.assert_array_equal(load_recording([tmp_path / "run"]).positions, q)
+    for topic in ("/truth/tcp_pose", "/truth/cup_pose", MASTER_POSE_TOPIC):
+        xs = [m.pose.position.x for _, _, m in _messages(tmp_path / "run", topic)]
+        assert xs == list(range(len(stamps))), topic
