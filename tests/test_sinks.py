@@ -1,9 +1,11 @@
 """BagSink: the joint states of an operator update, written at its end, are the loop's
-periods; a loop stopped within an update keeps every period it ran."""
+periods; a loop stopped within an update keeps every period it ran. MetricsSink: its
+figures are numpy's norms, bit for bit."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -13,7 +15,7 @@ from itcm.bags import JOINT_STATES_TOPIC, MASTER_POSE_TOPIC
 from sim.master import MasterDevice, MasterSettings
 from sim.physics import Physics
 from sim.scene import SceneSettings
-from sim.sinks import BagSink
+from sim.sinks import BagSink, MetricsSink
 from sim.slave import Slave
 from sim.sweep import Sweep, SweepOperator, SweepSettings
 from sim.teleop import TeleopLoop
@@ -63,3 +65,39 @@ def test_a_stopped_loop_keeps_every_period_it_ran(tmp_path: Path, stop: int) -> 
     np.testing.assert_array_equal(q, np.stack([qk for _, qk in watch.seen]))
     assert np.ptp(q, axis=0).max() > 0.001  # the arm moved: each period its own joints
     assert MASTER_POSE_TOPIC in topics  # the pen of each whole update
+
+
+def test_metrics_sink_gives_numpy_norms_bit_for_bit() -> None:
+    """MetricsSink's lengths, tracking error and force against `np.linalg.norm` of each
+    vector and of the pen's path (the samples of all periods in one array), summed
+    period by period in the same order: equal to the last bit."""
+    rng = np.random.default_rng(21)
+    periods, n = 200, 20
+    pens = rng.normal(scale=0.05, size=(periods, n, 3))
+    tcps, goals = np.tile(np.eye(4), (periods, 1, 1)), np.tile(np.eye(4), (periods, 1, 1))
+    tcps[:, :3, 3], goals[:, :3, 3] = rng.normal(size=(periods, 3)), rng.normal(size=(periods, 3))
+    forces = rng.normal(scale=3.0, size=(periods, 3))
+    sink = MetricsSink()
+    for k in range(periods):
+        loop = SimpleNamespace(
+            truth=lambda k=k: SimpleNamespace(T_base_tcp=tcps[k]),
+            period_pen=SimpleNamespace(position=pens[k]),
+            goal=goals[k],
+            force_m=lambda k=k: forces[k],
+        )
+        sink.period(loop)  # type: ignore[arg-type]
+    path = pens.reshape(-1, 3)
+    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    pen_path = tcp_path = 0.0
+    for k in range(periods):  # period k adds the steps into its samples
+        pen_path += float(steps[max(k * n - 1, 0) : (k + 1) * n - 1].sum())
+        if k:
+            tcp_path += float(np.linalg.norm(tcps[k, :3, 3] - tcps[k - 1, :3, 3]))
+    errors = [float(np.linalg.norm(goals[k, :3, 3] - tcps[k, :3, 3])) for k in range(periods)]
+    assert sink.summary() == {
+        "tcp_path_m": tcp_path,
+        "pen_path_m": pen_path,
+        "tracking_error_m": errors[-1],
+        "max_tracking_error_m": max(errors),
+        "max_force_n": max(float(np.linalg.norm(f)) for f in forces),
+    }
