@@ -446,7 +446,7 @@ class BagWriter:
         stamps = _stamps(stamps_ns)
         given = {"position": positions, "velocity": velocities, "effort": efforts}
         values = [self._rows(k, v, stamps) for k, v in given.items() if v is not None]
-        checked = [(topic, frame, self._poses_of(topic, stamps, T)) for topic, frame, T in poses]
+        checked = self._all_poses_of(stamps, poses)
         q = values[0]
         finite = np.isfinite(q).all(axis=1)
         good = len(stamps) if finite.all() else int(np.argmin(finite))
@@ -625,6 +625,23 @@ class BagWriter:
             raise InvalidSetting(f"{topic}: expected ({len(stamps)}, 4, 4) poses, got {T.shape}")
         _check_rigid(topic, stamps, T)
         return T
+
+    def _all_poses_of(
+        self, stamps: list[int], poses: Sequence[tuple[str, str, np.ndarray]]
+    ) -> list[tuple[str, str, np.ndarray]]:
+        """`_poses_of` of each (topic, frame_id, T) in order, the rigid poses of all
+        topics checked at once (a check costs ~30 µs a call, most of it not per pose);
+        when any fails, topic by topic, so the error is the one `_poses_of` gives."""
+        given = [(topic, frame, np.asarray(T, dtype=np.float64)) for topic, frame, T in poses]
+        own = (JOINT_STATES_TOPIC, MASTER_POSE_TOPIC, MASTER_BUTTONS_TOPIC)
+        m = len(stamps)
+        if (
+            len(given) > 1
+            and all(topic not in own and T.shape == (m, 4, 4) for topic, _, T in given)
+            and rigid(np.concatenate([T for _, _, T in given]), _ROTATION_TOL).all()
+        ):
+            return given
+        return [(topic, frame, self._poses_of(topic, stamps, T)) for topic, frame, T in given]
 
     def _pose_connection(self, writer: Writer, topic: str) -> Connection:
         """The connection of pose topic `topic`, added at its first use."""

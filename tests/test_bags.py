@@ -411,3 +411,26 @@ def test_held_messages_keep_the_values_of_their_call(tmp_path: Path) -> None:
     for topic in ("/truth/tcp_pose", "/truth/cup_pose", MASTER_POSE_TOPIC):
         xs = [m.pose.position.x for _, _, m in _messages(tmp_path / "run", topic)]
         assert xs == list(range(len(stamps))), topic
+
+
+def test_the_poses_of_joint_states_are_checked_topic_by_topic(tmp_path: Path) -> None:
+    """The poses of all topics of a `write_joint_states` are checked at once; a fault
+    is named as `write_poses` names it, the first topic's before the second's, and
+    nothing is written."""
+    stamps, q, _ = _stream(16, seconds=0.1)
+    good = np.tile(np.eye(4), (len(stamps), 1, 1))
+    tilted = good.copy()
+    tilted[3, 0, 0] = 1.1
+    cases = [
+        ([("/a", "w", good), ("/b", "w", tilted)], f"/b at stamp {stamps[3]} ns"),
+        ([("/a", "w", good[:2]), ("/b", "w", tilted)], r"/a: expected \(5, 4, 4\)"),
+        ([("/a", "w", tilted), ("/b", "w", good[:2])], f"/a at stamp {stamps[3]} ns"),
+        ([("/a", "w", good), (MASTER_POSE_TOPIC, "w", good)], "own method"),
+    ]
+    with BagWriter(tmp_path / "run", NAMES) as bag:
+        for poses, error in cases:
+            with pytest.raises(InvalidSetting, match=error):
+                bag.write_joint_states(stamps, q, poses=poses)
+        bag.write_joint_states(stamps, q, poses=[("/a", "w", good), ("/b", "w", good)])
+    assert len(_messages(tmp_path / "run", JOINT_STATES_TOPIC)) == len(stamps)
+    assert len(_messages(tmp_path / "run", "/b")) == len(stamps)
