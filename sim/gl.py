@@ -174,6 +174,10 @@ class SegmentationRenderer:
     nothing); one `np.take` per frame turns these into the pairs of the scene's geoms.
     MuJoCo's own decoding (a three-channel uint32 image and an advanced-index gather)
     took ~1 ms of a trial's 240 × 180 frame, a sixth of it (this machine, software GL).
+    The ids are gathered into a buffer kept from frame to frame, the green and blue
+    bytes only when a segment id needs them (ids ≥ 255; a scene of fewer geoms never
+    does), and each pixel's pair is looked up as one 8-byte item: 160 → 100 µs a
+    trial's frame.
 
     Args:
         renderer: the renderer to draw with (closed by `close`).
@@ -185,6 +189,7 @@ class SegmentationRenderer:
         self.renderer = renderer
         renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
         renderer.scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        self._segment = np.empty((renderer.height, renderer.width), np.intp)
 
     @property
     def scene(self) -> mujoco.MjvScene:
@@ -197,16 +202,26 @@ class SegmentationRenderer:
 
     def render(self) -> np.ndarray:
         """The segmentation of the scene (H, W, 2) int32, a new array."""
-        rgb = self.renderer.render()
-        segment = rgb[..., 0].astype(np.intp)
-        segment |= rgb[..., 1].astype(np.intp) << 8
-        segment |= rgb[..., 2].astype(np.intp) << 16
+        rgb = self.renderer.render()  # (H, W, 3) uint8: segment id + 1, little-endian
+        segment = self._segment  # (H, W) segment id + 1 of each pixel
+        segment[...] = rgb[..., 0]
+        if np.count_nonzero(rgb) != np.count_nonzero(segment):  # a green or blue byte
+            high = rgb[..., 1].astype(np.intp)
+            high <<= 8
+            segment |= high
+            high[...] = rgb[..., 2]
+            high <<= 16
+            segment |= high
         scene = self.renderer.scene
-        pairs = np.full((scene.ngeom + 1, 2), -1, np.int32)
-        for geom in scene.geoms[: scene.ngeom]:
-            if geom.segid != -1:
-                pairs[geom.segid + 1] = geom.objid, geom.objtype
-        return np.take(pairs, segment, axis=0)
+        n = scene.ngeom
+        pairs = np.full((n + 1, 2), -1, np.int32)  # (object id, type) of segment id + 1
+        seen = [(g.segid + 1, g.objid, g.objtype) for g in scene.geoms[:n] if g.segid != -1]
+        if seen:
+            rows = np.array(seen, np.int64)
+            pairs[rows[:, 0]] = rows[:, 1:]
+        # a pair's two int32 as one int64 item: a 1-D gather, then the same bytes as pairs
+        decoded = pairs.view(np.int64)[:, 0].take(segment)
+        return decoded.view(np.int32).reshape(*segment.shape, 2)
 
     def close(self) -> None:
         """Free the renderer's GL resources."""

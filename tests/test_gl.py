@@ -111,3 +111,32 @@ def test_a_segmentation_renderer_leaves_the_models_visual_settings_as_they_were(
         big.close()
     finally:
         physics.close()
+
+
+def test_segmentation_of_more_than_255_geoms_is_mujocos():
+    """Segment ids ≥ 255 need the image's green byte: a wall of 400 boxes seen whole
+    decodes as MuJoCo's own segmentation rendering does, pixel for pixel."""
+    import mujoco
+
+    boxes = "".join(
+        f'<geom type="box" size="0.024 0.024 0.01" pos="{(i % 20 - 9.5) * 0.05:.3f} '
+        f'{(i // 20 - 9.5) * 0.05:.3f} 0"/>'
+        for i in range(400)
+    )
+    model = mujoco.MjModel.from_xml_string(
+        f'<mujoco><worldbody><camera name="top" pos="0 0 1.4"/>{boxes}</worldbody></mujoco>'
+    )
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    seg = gl.segmentation_renderer(model, 120, 160)
+    full = mujoco.Renderer(model, 120, 160)
+    try:
+        seg.update_scene(data, "top")
+        ids = seg.render()
+        full.enable_segmentation_rendering()
+        full.update_scene(data, "top")
+        np.testing.assert_array_equal(ids, full.render())
+        assert ids.dtype == np.int32 and ids[..., 0].max() >= 300
+    finally:
+        seg.close()
+        full.close()
