@@ -40,6 +40,8 @@ ROBOT_JOINTS: tuple[str, ...] = (
 
 
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+# plain ints: comparing a scene geom's field with the enum costs ~1 µs a geom
+_OBJ_GEOM, _GEOM_NONE = int(mujoco.mjtObj.mjOBJ_GEOM), int(mujoco.mjtGeom.mjGEOM_NONE)
 
 
 def _pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
@@ -77,13 +79,14 @@ def cull_outside_view(scene: mujoco.MjvScene, rbound: np.ndarray, aspect: float)
     [m] around its position. A geom is left out by making its scene entry
     `mjGEOM_NONE`, which `mjr_render` draws as nothing.
     """
-    geoms = [g for g in scene.geoms[: scene.ngeom] if g.objtype == mujoco.mjtObj.mjOBJ_GEOM]
+    geoms = [g for g in scene.geoms[: scene.ngeom] if g.objtype == _OBJ_GEOM]
     if not geoms:
         return 0
     cam = scene.camera[0]
     forward = np.asarray(cam.forward, float)
     up = np.asarray(cam.up, float)
-    right = np.cross(forward, up)
+    (f0, f1, f2), (u0, u1, u2) = forward.tolist(), up.tolist()
+    right = np.array([f1 * u2 - f2 * u1, f2 * u0 - f0 * u2, f0 * u1 - f1 * u0])  # np.cross
     d = np.array([g.pos for g in geoms], float) - np.asarray(cam.pos, float)
     x, y, z = d @ right, d @ up, d @ forward
     r = rbound[[g.objid for g in geoms]]
@@ -92,10 +95,10 @@ def cull_outside_view(scene: mujoco.MjvScene, rbound: np.ndarray, aspect: float)
     outside = (z < cam.frustum_near - r) | (np.abs(x) - tx * z > r * math.hypot(1.0, tx))
     outside |= np.abs(y) - ty * z > r * math.hypot(1.0, ty)
     outside &= r > 0  # MuJoCo's bounding radius of an infinite plane is 0
-    for g, out in zip(geoms, outside, strict=True):
-        if out:
-            g.type = mujoco.mjtGeom.mjGEOM_NONE
-    return int(outside.sum())
+    left_out = np.flatnonzero(outside).tolist()
+    for i in left_out:
+        geoms[i].type = _GEOM_NONE
+    return len(left_out)
 
 
 class Physics:
