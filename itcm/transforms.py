@@ -57,6 +57,21 @@ def matrix_from_rpy(rpy: np.ndarray) -> np.ndarray:
     return R
 
 
+def norm(v: np.ndarray) -> float:
+    """`np.linalg.norm` of a float vector v (n,), bit for bit: √(v·v) of v's contiguous
+    copy (numpy's own sum), without its generic dispatch (≈ 1 µs against ≈ 4 for a
+    3-vector: the control loop's sinks and the operator take several per period)."""
+    x = np.asarray(v, float).ravel(order="K")
+    return math.sqrt(x.dot(x))
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """`np.cross` of two 3-vectors (3,) [any unit], bit for bit (its products and
+    differences, in its order, on Python floats), a new (3,) float array."""
+    (a0, a1, a2), (b0, b1, b2) = np.asarray(a, float).tolist(), np.asarray(b, float).tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def wrap_angle(a: np.ndarray | float) -> np.ndarray:
     """Angles wrapped to [-π, π) [rad]."""
     return (np.asarray(a, float) + math.pi) % (2 * math.pi) - math.pi

@@ -77,6 +77,7 @@ from itcm.robot import (
     RobotSettings,
     TiagoKinematics,
 )
+from itcm.transforms import norm
 from sim.robot_spec import tiago_spec
 from sim.scene import ASSETS
 
@@ -286,7 +287,7 @@ class WholeBodyController:
         """Distance [m] of the controlled frame (the command) to a goal position (3,)
         in `base_footprint`: `error(...).position` without the rotation, read from the
         configuration's kinematics (which mink updates with every command)."""
-        return float(np.linalg.norm(p_base_goal - self.configuration.data.site_xpos[self._site]))
+        return norm(p_base_goal - self.configuration.data.site_xpos[self._site])
 
     def error(self, T_base_goal: np.ndarray) -> TrackingError:
         T = self.frame_pose()

@@ -14,7 +14,7 @@ import numpy as np
 
 from itcm.errors import InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, CAMERA_FRAME, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME
-from itcm.transforms import rigid_inverse
+from itcm.transforms import cross, rigid_inverse
 from sim import gl
 from sim.scene import (
     BASE_JOINTS,
@@ -85,8 +85,7 @@ def cull_outside_view(scene: mujoco.MjvScene, rbound: np.ndarray, aspect: float)
     cam = scene.camera[0]
     forward = np.asarray(cam.forward, float)
     up = np.asarray(cam.up, float)
-    (f0, f1, f2), (u0, u1, u2) = forward.tolist(), up.tolist()
-    right = np.array([f1 * u2 - f2 * u1, f2 * u0 - f0 * u2, f0 * u1 - f1 * u0])  # np.cross
+    right = cross(forward, up)
     d = np.array([g.pos for g in geoms], float) - np.asarray(cam.pos, float)
     x, y, z = d @ right, d @ up, d @ forward
     r = rbound[[g.objid for g in geoms]]

@@ -23,6 +23,7 @@ from typing import Protocol, Self
 import numpy as np
 
 from itcm.errors import InvalidSetting
+from itcm.transforms import norm
 from sim.master import Clutch, MasterDevice, PenSamples
 from sim.physics import Physics
 from sim.scene import GRIPPER_CLOSED, GRIPPER_OPEN
@@ -261,8 +262,8 @@ class TeleopLoop:
         s = self.settings
         f = self.physics.base_pose()[:3, :3].T @ self.physics.arm_contact_force()
         f *= s.force_scale
-        norm = float(np.linalg.norm(f))
-        return f * (s.force_limit / norm) if norm > s.force_limit else f
+        size = norm(f)
+        return f * (s.force_limit / size) if size > s.force_limit else f
 
     def master_state(self) -> MasterState:
         """The master as the hand feels it now (last pen sample, buttons, force)."""

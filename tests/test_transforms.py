@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -11,9 +12,11 @@ from scipy.spatial.transform import Rotation
 from itcm.errors import InvalidSetting
 from itcm.transforms import (
     check_floor_pose,
+    cross,
     geodesic_angle,
     level_poses,
     matrix_from_rpy,
+    norm,
     planar,
     planar_inverse,
     pose_xy_yaw,
@@ -108,3 +111,20 @@ def test_geodesic_angle_is_accurate_near_zero_and_pi(rng):
         rtol=0,
         atol=1e-15,
     )
+
+
+def test_norm_and_cross_are_numpys_bit_for_bit(rng):
+    """The loop's scalar helpers give the very bits of `np.linalg.norm` and `np.cross`
+    (the bags must not change), for contiguous and strided vectors, zeros and tiny or
+    huge components."""
+    vectors = [rng.standard_normal(3) * 10.0 ** rng.integers(-8, 8) for _ in range(2000)]
+    vectors += [np.zeros(3), np.array([-0.0, 0.0, -0.0]), np.array([1e-300, 0.0, 1e300])]
+    T = rng.standard_normal((200, 4, 4))
+    for v, w in itertools.pairwise(vectors):
+        assert norm(v) == np.linalg.norm(v) and isinstance(norm(v), float)
+        assert cross(v, w).tobytes() == np.cross(v, w).tobytes()
+        assert cross(v, [0.0, 0.0, 1.0]).tobytes() == np.cross(v, [0.0, 0.0, 1.0]).tobytes()
+    for M in T:
+        assert norm(M[:2, 3]) == np.linalg.norm(M[:2, 3])  # a strided column
+        assert norm(M[:3, 3] - M[1, :3]) == np.linalg.norm(M[:3, 3] - M[1, :3])
+        assert norm(M[0]) == np.linalg.norm(M[0])

@@ -26,6 +26,7 @@ import numpy as np
 
 from itcm.errors import InvalidSetting
 from itcm.taskmap import BasePose
+from itcm.transforms import norm
 from sim.controller import ControllerSettings
 from sim.master import MasterDevice, MasterSettings
 from sim.operator.human import HumanOperator, OperatorSettings, SceneKnowledge
@@ -152,11 +153,12 @@ class _Judge:
     def period(self, loop: TeleopLoop) -> None:
         truth = loop.truth()
         cup = truth.T_base_cup
-        if math.degrees(math.acos(np.clip(cup[2, 2], -1, 1))) > self.s.fallen_tilt_deg:
+        # every control period: float arithmetic, the same values as np.clip and norm
+        if math.degrees(math.acos(min(max(cup[2, 2], -1.0), 1.0))) > self.s.fallen_tilt_deg:
             self.failure = "cup fell"
-        elif np.linalg.norm(cup[:2, 3]) > max(self.s.reach, self.cup_start + 0.02):
+        elif norm(cup[:2, 3]) > max(self.s.reach, self.cup_start + 0.02):
             self.failure = "cup out of reach"  # pushed beyond the reach (or further out)
-        d = float(np.linalg.norm(truth.T_base_tcp[:3, 3] - self.place))
+        d = norm(truth.T_base_tcp[:3, 3] - self.place)
         if d < self.s.retreat_distance:
             self.tct_end = None  # the last retreat counts (a correction comes back)
         elif self.released and self.tct_end is None:
