@@ -11,11 +11,15 @@ from itcm.grid import matrix_from_rpy
 from itcm.taskmap import BasePose
 from sim.operator.human import PALM_TO_TCP
 from sim.operator.perception import (
+    GEOM,
     Perception,
     PerceptionSettings,
     SeenObject,
+    box_of,
     cylinder_area,
+    pixel_coordinates,
     pixel_rays,
+    pixels_of,
     project,
     shows,
 )
@@ -175,3 +179,35 @@ def test_shows_is_isin_over_a_segmentation_and_its_object_ids():
             np.testing.assert_array_equal(got, np.isin(image, members))
     assert 0 < shows(ids, np.asarray(known.table, int)).sum() < ids.size
     assert shows(beyond, np.array([499])).tolist() == [[False, False, False], [False, True, False]]
+
+
+def test_masks_and_pixel_coordinates_are_the_plain_ones(rng):
+    """`pixels_of`, `pixel_coordinates` and `hidden_in_part`, which look at a mask's box
+    only or compare (id, type) pairs as one item, give what the whole-image numpy
+    operations give: random segmentations of few ids and types, contiguous and not,
+    blobs at the image's edges, empty masks."""
+    perception = Perception(PerceptionSettings(), {}, (), (1, 2, 5), rng)
+    for k in range(200):
+        h, w = rng.integers(1, 30, size=2)
+        seg = np.stack([rng.integers(-1, 8, (h, w)), rng.choice([-1, 1, 5], (h, w))], axis=-1)
+        seg = seg.astype(np.int32)
+        if k % 4 == 3:
+            seg = np.asfortranarray(seg)  # not C-contiguous: the plain path
+        for geoms in ([3], [0], [7], [2, 4], []):
+            geoms = np.asarray(geoms, int)
+            mask = pixels_of(seg, geoms)
+            expected = np.isin(seg[..., 0], geoms) & (seg[..., 1] == GEOM)
+            np.testing.assert_array_equal(mask, expected)
+            rows, cols = pixel_coordinates(mask)
+            rows0, cols0 = np.nonzero(mask)
+            assert rows.dtype == rows0.dtype and rows.tolist() == rows0.tolist()
+            assert cols.tolist() == cols0.tolist()
+            assert (box_of(mask) is None) == (not mask.any())
+            grown = mask.copy()
+            grown[1:] |= mask[:-1]
+            grown[:-1] |= mask[1:]
+            grown[:, 1:] |= mask[:, :-1]
+            grown[:, :-1] |= mask[:, 1:]
+            robot = np.isin(seg[..., 0], perception.robot_geoms)
+            frame = CameraFrame(np.zeros((0, 0, 3), np.uint8), seg, 1.0, np.eye(4))
+            assert perception.hidden_in_part(frame, mask) == bool((grown & robot).any())

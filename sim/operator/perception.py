@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from itcm.errors import InvalidSetting
+from itcm.transforms import cross, norm
 from sim.teleop import CameraFrame
 
 GEOM = 5
@@ -135,6 +136,44 @@ def shows(ids: np.ndarray, geoms: np.ndarray) -> np.ndarray:
     return np.take(table, ids)
 
 
+def pixels_of(segmentation: np.ndarray, geoms: np.ndarray) -> np.ndarray:
+    """(H, W) bool: the pixels of a segmentation (H, W, 2) that show one of the geoms
+    `geoms` (≥ 0): `shows(ids, geoms) & (types == GEOM)`. For a single geom of a
+    C-contiguous int32 frame, one comparison of each pixel's (id, type) pair read as
+    one 8-byte item (25 µs against 95 for a 240 × 180 frame)."""
+    if len(geoms) == 1 and segmentation.dtype == np.int32 and segmentation.flags.c_contiguous:
+        key = np.array([geoms[0], GEOM], np.int32).view(np.int64)[0]
+        return segmentation.view(np.int64)[..., 0] == key
+    return shows(segmentation[..., 0], geoms) & (segmentation[..., 1] == GEOM)
+
+
+def box_of(mask: np.ndarray, margin: int = 0) -> tuple[slice, slice] | None:
+    """The rows and columns (slices) of the smallest box holding every pixel of `mask`
+    (H, W), grown by `margin` pixels on each side within the image; None for an empty
+    mask."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if len(rows) == 0:
+        return None
+    cols = np.flatnonzero(mask[rows[0] : rows[-1] + 1].any(axis=0))
+    return (
+        slice(max(int(rows[0]) - margin, 0), int(rows[-1]) + 1 + margin),
+        slice(max(int(cols[0]) - margin, 0), int(cols[-1]) + 1 + margin),
+    )
+
+
+def pixel_coordinates(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`np.nonzero(mask)` of a (H, W) bool mask, the same arrays: rows and columns (n,)
+    of its pixels in row-major order, searched in the mask's box only (an object
+    covers a few hundred of a frame's 43,200 pixels: 100 → 20 µs)."""
+    box = box_of(mask)
+    if box is None:
+        return np.nonzero(mask)
+    rows, cols = np.nonzero(mask[box])
+    rows += box[0].start
+    cols += box[1].start
+    return rows, cols
+
+
 def focal_px(frame: CameraFrame) -> float:
     """Focal length [px] from the vertical field of view and the image height."""
     return frame.segmentation.shape[0] / 2 / np.tan(frame.fovy / 2)
@@ -196,13 +235,20 @@ class Perception:
         return np.sqrt(rho) * common + np.sqrt(1 - rho) * z
 
     def hidden_in_part(self, frame: CameraFrame, mask: np.ndarray) -> bool:
-        """Does the object's pixel `mask` (H, W) border the robot's pixels (1 px around)?"""
-        grown = mask.copy()
-        grown[1:] |= mask[:-1]
-        grown[:-1] |= mask[1:]
-        grown[:, 1:] |= mask[:, :-1]
-        grown[:, :-1] |= mask[:, 1:]
-        robot = shows(frame.segmentation[..., 0], self.robot_geoms)
+        """Does the object's pixel `mask` (H, W) border the robot's pixels (1 px around)?
+
+        Only the mask's box grown by a pixel is looked at: no pixel beyond it borders
+        the mask."""
+        box = box_of(mask, margin=1)
+        if box is None:
+            return False
+        inside = mask[box]
+        grown = inside.copy()
+        grown[1:] |= inside[:-1]
+        grown[:-1] |= inside[1:]
+        grown[:, 1:] |= inside[:, :-1]
+        grown[:, :-1] |= inside[:, 1:]
+        robot = shows(frame.segmentation[box][..., 0], self.robot_geoms)
         return bool(np.any(grown & robot))
 
     def measure(
@@ -214,10 +260,8 @@ class Perception:
         visible, partly hidden behind the robot (a sized object), or an object of unknown
         size has no expectation."""
         obj = self.objects[name]
-        mask = shows(frame.segmentation[..., 0], self.geoms[name]) & (
-            frame.segmentation[..., 1] == GEOM
-        )
-        rows, cols = np.nonzero(mask)
+        mask = pixels_of(frame.segmentation, self.geoms[name])
+        rows, cols = pixel_coordinates(mask)
         if len(rows) < self.settings.min_pixels:
             return None
         if obj.cylinder is not None and self.hidden_in_part(frame, mask):
@@ -283,9 +327,10 @@ class Perception:
         p = frame.T_base_cam[:3, 3] + dist * ray
         along = s.along_sd * dist * (s.shadow_gain if shadow else 1.0)
         across = s.across_sd * dist
-        e1 = np.cross(ray, [0.0, 0.0, 1.0])
-        e1 = e1 / np.linalg.norm(e1) if np.linalg.norm(e1) > 1e-9 else frame.T_base_cam[:3, 0]
-        e2 = np.cross(ray, e1)
+        e1 = cross(ray, [0.0, 0.0, 1.0])
+        size = norm(e1)
+        e1 = e1 / size if size > 1e-9 else frame.T_base_cam[:3, 0]
+        e2 = cross(ray, e1)
         z = self.rng.standard_normal(3) if z is None else z
         noisy = p + along * z[0] * ray + across * (z[1] * e1 + z[2] * e2)
         return Estimate(noisy, ray, float(along), float(across), bool(shadow))
