@@ -55,6 +55,8 @@ The controller owns a separate MuJoCo model of the robot alone, rooted at
 
 from __future__ import annotations
 
+import copy
+import functools
 from ctypes import c_int
 from dataclasses import dataclass
 
@@ -187,6 +189,16 @@ def ik_model(robot: RobotSettings) -> mujoco.MjModel:
     return spec.compile()
 
 
+@functools.lru_cache(maxsize=4)
+def _compiled_ik_model(robot: RobotSettings) -> mujoco.MjModel:
+    """`ik_model(robot)`, compiled once per process and robot (a trial's controller is
+    made anew for each trial: the compile cost 17 ms of its 26, a copy costs 6). Never
+    handed out: each controller takes a copy (`mj_copyModel`), which it may change.
+    The URDF is read at the first call; a file changed later in the process is not
+    read again."""
+    return ik_model(robot)
+
+
 class WholeBodyController:
     """Tracks `T_base_goal` of the controlled frame with a mink QP per period."""
 
@@ -195,7 +207,7 @@ class WholeBodyController:
     ) -> None:
         self.settings = s = settings or ControllerSettings()
         self.dt = 1.0 / s.rate_hz
-        self.model = ik_model(robot or RobotSettings())
+        self.model = copy.copy(_compiled_ik_model(robot or RobotSettings()))
         m = self.model
         self.configuration = mink.Configuration(m)
         self._site = int(m.site(s.frame).id)
@@ -443,8 +455,10 @@ class _IkProblem:
         return x / self.dt
 
 
+@functools.lru_cache(maxsize=4)
 def _urdf_velocity_limits(robot: RobotSettings | None) -> dict[str, float]:
-    """Joint velocity limits [rad/s, m/s] of the lift and arm, from the URDF."""
+    """Joint velocity limits [rad/s, m/s] of the lift and arm, from the URDF (read once
+    per process and robot, as `_compiled_ik_model`; callers do not change the dict)."""
     kin = TiagoKinematics(robot)
     return {
         n: float(kin.model.velocityLimit[kin.model.joints[kin.model.getJointId(n)].idx_v])

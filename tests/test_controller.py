@@ -209,3 +209,24 @@ def test_controller_settings_are_checked():
         ControllerSettings(frame="arm_tool_link")
     with pytest.raises(InvalidSetting, match="posture"):
         ControllerSettings(posture=(0.0,))
+
+
+def test_controllers_share_one_compile_but_not_its_model():
+    """Each controller gets its own copy of the model compiled once per robot: one that
+    freezes the lift (unlimits it in its model) leaves the next one's lift limited, and
+    the copy holds every array of a fresh compile, byte for byte."""
+    from itcm.robot import RobotSettings
+    from sim.controller import _compiled_ik_model, ik_model
+
+    frozen = WholeBodyController(ControllerSettings(use_lift=False))
+    solved = WholeBodyController(ControllerSettings(use_lift=True))
+    lift = frozen.model.joint(LIFT_JOINT).id
+    assert frozen.model.jnt_limited[lift] == 0 and solved.model.jnt_limited[lift] == 1
+    assert _compiled_ik_model(RobotSettings()).jnt_limited[lift] == 1
+    fresh, copied = ik_model(RobotSettings()), WholeBodyController().model
+    arrays = [n for n in dir(fresh) if isinstance(getattr(fresh, n, None), np.ndarray)]
+    assert len(arrays) > 100
+    changed = {"jnt_limited"}  # the controller unlimits its frozen head and lift
+    for name in arrays:
+        if name not in changed:
+            assert getattr(copied, name).tobytes() == getattr(fresh, name).tobytes(), name
