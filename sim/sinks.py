@@ -11,7 +11,6 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +20,7 @@ import numpy as np
 
 from itcm.bags import BagWriter
 from itcm.errors import InvalidSetting
+from itcm.transforms import norm
 from sim.physics import ROBOT_JOINTS
 from sim.scene import HEAD_CAMERA
 from sim.teleop import TeleopLoop, Truth
@@ -150,11 +150,6 @@ class VideoSink:
             self.writer.close()
 
 
-def _length(v: np.ndarray) -> float:
-    """‖v‖ of a (3,) vector as `numpy.linalg.norm(v)` computes it: √(v·v)."""
-    return math.sqrt(v.dot(v))
-
-
 class MetricsSink:
     """Running figures of a trial, updated every control period.
 
@@ -176,13 +171,13 @@ class MetricsSink:
         """Add the period's path lengths; its tracking error and force.
 
         The lengths are `numpy.linalg.norm`'s, bit for bit, without its argument
-        handling (a fifth of this sink's time): √(v·v) of a (3,) vector v, and
+        handling (a fifth of this sink's time): `itcm.transforms.norm` of a (3,) vector, and
         √(Σ d²) along each row of the (n, 3) steps d of the pen, the step into the
         period's first sample from the last period's last.
         """
         tcp = loop.truth().T_base_tcp[:3, 3]
         if self._tcp is not None:
-            self.tcp_path += _length(tcp - self._tcp)
+            self.tcp_path += norm(tcp - self._tcp)
         self._tcp = tcp
         pen = loop.period_pen.position
         if self._pen is None:
@@ -193,9 +188,9 @@ class MetricsSink:
             np.subtract(pen[0], self._pen, out=steps[0])
         self.pen_path += float(np.sqrt((steps * steps).sum(axis=1)).sum())
         self._pen = pen[-1]
-        self.tracking_error = _length(loop.goal[:3, 3] - tcp)
+        self.tracking_error = norm(loop.goal[:3, 3] - tcp)
         self.max_tracking_error = max(self.max_tracking_error, self.tracking_error)
-        self.max_force = max(self.max_force, _length(loop.force_m()))
+        self.max_force = max(self.max_force, norm(loop.force_m()))
 
     def summary(self) -> dict[str, float]:
         """The figures as plain numbers [m], [N]."""
