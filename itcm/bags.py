@@ -52,6 +52,7 @@ from itcm.transforms import rigid
 JOINT_STATES_TOPIC = "/joint_states"
 MASTER_POSE_TOPIC = "/master/pose"
 MASTER_BUTTONS_TOPIC = "/master/buttons"
+_OWN_TOPICS = (JOINT_STATES_TOPIC, MASTER_POSE_TOPIC, MASTER_BUTTONS_TOPIC)  # own methods
 MASTER_FRAME = "master_base"
 JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 POSE_TYPE = "geometry_msgs/msg/PoseStamped"
@@ -618,7 +619,7 @@ class BagWriter:
     def _poses_of(self, topic: str, stamps: list[int], T: np.ndarray) -> np.ndarray:
         """`T` as (M, 4, 4) float64 finite rigid poses for `topic` at the M `stamps`, else
         `InvalidSetting` (also for the joint-state and master topics)."""
-        if topic in (JOINT_STATES_TOPIC, MASTER_POSE_TOPIC, MASTER_BUTTONS_TOPIC):
+        if topic in _OWN_TOPICS:
             raise InvalidSetting(f"topic {topic} is written by its own method")
         T = np.asarray(T, dtype=np.float64)
         if T.shape != (len(stamps), 4, 4):
@@ -633,11 +634,10 @@ class BagWriter:
         topics checked at once (a check costs ~30 µs a call, most of it not per pose);
         when any fails, topic by topic, so the error is the one `_poses_of` gives."""
         given = [(topic, frame, np.asarray(T, dtype=np.float64)) for topic, frame, T in poses]
-        own = (JOINT_STATES_TOPIC, MASTER_POSE_TOPIC, MASTER_BUTTONS_TOPIC)
         m = len(stamps)
         if (
-            len(given) > 1
-            and all(topic not in own and T.shape == (m, 4, 4) for topic, _, T in given)
+            given
+            and all(topic not in _OWN_TOPICS and T.shape == (m, 4, 4) for topic, _, T in given)
             and rigid(np.concatenate([T for _, _, T in given]), _ROTATION_TOL).all()
         ):
             return given
