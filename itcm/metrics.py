@@ -23,13 +23,11 @@ retreat are None and the metrics run to the last sample.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import sqlite3
 import struct
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
-from operator import itemgetter
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +41,13 @@ from scipy.spatial.transform import Rotation
 
 from itcm.bags import JOY_TYPE, MASTER_BUTTONS_TOPIC, MASTER_POSE_TOPIC, POSE_TYPE
 from itcm.errors import InvalidRecording, InvalidSetting
-from itcm.recording import cdr_order, header_stamps, load_recording, sqlite_files
+from itcm.recording import (
+    cdr_order,
+    header_stamps,
+    load_recording,
+    sqlite_files,
+    sqlite_messages,
+)
 from itcm.robot import TCP_FRAME, TiagoKinematics
 
 _NS_PER_S = 1_000_000_000
@@ -215,7 +219,8 @@ _Topic = tuple[np.ndarray, np.ndarray]
 
 def _sqlite_master(path: Path) -> tuple[_Topic, _Topic] | None:
     """The master topics (`_decode`d) of a ROS 2 bag in one uncompressed sqlite3
-    database, read with sqlite3 itself; None for any other bag, or one this reading
+    database, read with sqlite3 itself (`itcm.recording.sqlite_messages`); None for any
+    other bag, or one this reading
     does not take (a topic missing or of another type, a database sqlite3 or the CDR
     decoding refuses): `_rosbags_master` reads it then, and says what is wrong.
 
@@ -233,31 +238,20 @@ def _sqlite_master(path: Path) -> tuple[_Topic, _Topic] | None:
         return None
     if files is None or len(files) != 1 or not files[0].is_file():
         return None
-    uri = f"{files[0].resolve().as_uri()}?mode=ro&immutable=1"  # never creates or locks it
-    try:
-        with contextlib.closing(sqlite3.connect(uri, uri=True)) as con:
-            topics = con.execute("SELECT id, name, type FROM topics").fetchall()
-            ids: dict[str, int] = {}
-            for name, msgtype in _MASTER_TYPES.items():
-                found = [(topic_id, kind) for topic_id, n, kind in topics if n == name]
-                if len(found) != 1 or found[0][1] != msgtype:
-                    return None
-                ids[name] = found[0][0]
-            query = "SELECT timestamp, data FROM messages WHERE topic_id = ? ORDER BY id"
-            decoded = []
-            for topic, topic_id in ids.items():
-                rows = con.execute(query, (topic_id,)).fetchall()
-                log_ns = np.fromiter(map(itemgetter(0), rows), np.int64, count=len(rows))
-                raws = list(map(itemgetter(1), rows))
-                if (np.diff(log_ns) < 0).any():  # rows in log time order, ties as inserted
-                    order = np.argsort(log_ns, kind="stable")
-                    log_ns, raws = log_ns[order], [raws[k] for k in order.tolist()]
-                msgtype = _MASTER_TYPES[topic]
-                decoded.append(_decode(_ROS2.deserialize_cdr, topic, msgtype, log_ns, raws))
-    except InvalidRecording as err:
-        raise InvalidRecording(f"{path}: {err}") from err
-    except (sqlite3.Error, SerdeError, struct.error, ValueError, TypeError, IndexError):
-        return None
+    decoded = []
+    for topic, msgtype in _MASTER_TYPES.items():
+        try:
+            raws, log_ns, have = sqlite_messages(files, topic, msgtype)
+        except (InvalidRecording, sqlite3.Error, ValueError):  # another type, a bad database
+            return None
+        if have:  # no such topic
+            return None
+        try:
+            decoded.append(_decode(_ROS2.deserialize_cdr, topic, msgtype, log_ns, raws))
+        except InvalidRecording as err:
+            raise InvalidRecording(f"{path}: {err}") from err
+        except (SerdeError, struct.error, ValueError, TypeError, IndexError):
+            return None
     return decoded[0], decoded[1]
 
 

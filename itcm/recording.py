@@ -18,7 +18,7 @@ read through a `JointNames` map, a scenario's `[robot.joints]` table.
 
 Only the messages of the joint-state topic are read, in bulk: from sqlite3 storage the
 rows of that topic alone, and the messages decoded with numpy rather than one by one
-(see `_sqlite_messages` and `_decode`); ROS 1, mcap and compressed bags are read
+(see `sqlite_messages` and `_decode`); ROS 1, mcap and compressed bags are read
 through rosbags (imported only then), restricted to that topic's connections, and
 decoded by the same `_decode`. The files of a sharded recording are read side by side
 (`_read_all`). The thesis' sweep (159,849 messages beside 6.4 million of the 1 kHz
@@ -36,6 +36,7 @@ import struct
 import zipfile
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from operator import itemgetter
 from pathlib import Path, PurePath
 from typing import NamedTuple
 
@@ -390,8 +391,11 @@ def sqlite_files(path: Path) -> list[Path] | None:
         ) from err
 
 
-def _sqlite_messages(files: list[Path], topic: str) -> tuple[list[bytes], np.ndarray, list[str]]:
-    """Raw messages of `topic` and their log times [ns] from sqlite3 bag files.
+def sqlite_messages(
+    files: list[Path], topic: str, msgtype: str = JOINT_STATE_TYPE
+) -> tuple[list[bytes], np.ndarray, list[str]]:
+    """Raw messages of `topic` (of type `msgtype`, else `InvalidRecording`) and their
+    log times [ns] from sqlite3 bag files.
 
     Hand-written rather than rosbags' reader because that reader counts the messages
     of every topic when it opens a database, a scan of the whole file and the 1 kHz
@@ -421,12 +425,12 @@ def _sqlite_messages(files: list[Path], topic: str) -> tuple[list[bytes], np.nda
                 continue
             marks = ",".join("?" * len(ids))
             query = f"SELECT timestamp, data FROM messages WHERE topic_id IN ({marks}) ORDER BY id"
-            for stamp, data in con.execute(query, ids):
-                times.append(stamp)
-                raws.append(data)
-    wrong = sorted(types - {JOINT_STATE_TYPE})
+            rows = con.execute(query, ids).fetchall()  # (log time [ns], CDR bytes) each
+            times += map(itemgetter(0), rows)
+            raws += map(itemgetter(1), rows)
+    wrong = sorted(types - {msgtype})
     if wrong:
-        raise InvalidRecording(f"{topic} holds {wrong}, not {JOINT_STATE_TYPE}")
+        raise InvalidRecording(f"{topic} holds {wrong}, not {msgtype}")
     log_times = np.array(times, dtype=np.int64)
     order = np.argsort(log_times, kind="stable")
     return [raws[i] for i in order], log_times[order], sorted(topics) if not types else []
@@ -435,7 +439,7 @@ def _sqlite_messages(files: list[Path], topic: str) -> tuple[list[bytes], np.nda
 def _rosbags_messages(
     path: Path, topic: str, ros1: bool
 ) -> tuple[list[bytes], np.ndarray, list[str]]:
-    """`_sqlite_messages` for other bags (ROS 1, mcap, compressed), read with rosbags.
+    """`sqlite_messages` for other bags (ROS 1, mcap, compressed), read with rosbags.
 
     rosbags is imported here, not with the module: a build from sqlite3 bags does
     without it (its type stores take a good part of a second to import).
@@ -482,7 +486,7 @@ def _read_bag(path: Path, topic: str, ros1: bool) -> _Messages:
         if files is None:
             raws, log_times, have = _rosbags_messages(path, topic, ros1)
         else:
-            raws, log_times, have = _sqlite_messages(files, topic)
+            raws, log_times, have = sqlite_messages(files, topic)
         if have:
             raise InvalidRecording(
                 f"{path}: no topic {topic!r}; the bag has {have} (choose one with --topic)"
