@@ -14,7 +14,7 @@ import numpy as np
 
 from itcm.errors import InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, CAMERA_FRAME, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME
-from itcm.transforms import cross, rigid_inverse
+from itcm.transforms import rigid_inverse
 from sim import gl
 from sim.scene import (
     BASE_JOINTS,
@@ -26,6 +26,7 @@ from sim.scene import (
     build_spec,
     check_base_pose,
 )
+from sim.view_cull import ViewCull
 
 ROBOT_JOINTS: tuple[str, ...] = (
     *BASE_JOINTS,
@@ -40,8 +41,6 @@ ROBOT_JOINTS: tuple[str, ...] = (
 
 
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
-# plain ints: comparing a scene geom's field with the enum costs ~1 µs a geom
-_OBJ_GEOM, _GEOM_NONE = int(mujoco.mjtObj.mjOBJ_GEOM), int(mujoco.mjtGeom.mjGEOM_NONE)
 
 
 def _pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
@@ -65,39 +64,6 @@ def can_collide(model: mujoco.MjModel) -> bool:
     touch = ((ct[:, None] & ca[None, :]) | (ca[:, None] & ct[None, :])) != 0
     body = model.geom_bodyid
     return bool((touch & (body[:, None] != body[None, :])).any())
-
-
-def cull_outside_view(scene: mujoco.MjvScene, rbound: np.ndarray, aspect: float) -> int:
-    """Leave out of `scene` every model geom whose bounding sphere lies wholly outside
-    the view frustum of its camera (perspective, `aspect` = width / height); returns
-    how many were left out.
-
-    Such a geom covers no pixel, so an image without lighting (segmentation, depth)
-    is unchanged; with lighting it could still cast a shadow into view. The test is
-    against the four side planes and the near plane of `scene.camera[0]` (symmetric, as
-    MuJoCo's perspective cameras are), the geom's sphere of radius `rbound[geom id]`
-    [m] around its position. A geom is left out by making its scene entry
-    `mjGEOM_NONE`, which `mjr_render` draws as nothing.
-    """
-    geoms = [g for g in scene.geoms[: scene.ngeom] if g.objtype == _OBJ_GEOM]
-    if not geoms:
-        return 0
-    cam = scene.camera[0]
-    forward = np.asarray(cam.forward, float)
-    up = np.asarray(cam.up, float)
-    right = cross(forward, up)
-    d = np.array([g.pos for g in geoms], float) - np.asarray(cam.pos, float)
-    x, y, z = d @ right, d @ up, d @ forward
-    r = rbound[[g.objid for g in geoms]]
-    ty = cam.frustum_top / cam.frustum_near  # tan of the half field of view
-    tx = ty * aspect
-    outside = (z < cam.frustum_near - r) | (np.abs(x) - tx * z > r * math.hypot(1.0, tx))
-    outside |= np.abs(y) - ty * z > r * math.hypot(1.0, ty)
-    outside &= r > 0  # MuJoCo's bounding radius of an infinite plane is 0
-    left_out = np.flatnonzero(outside).tolist()
-    for i in left_out:
-        geoms[i].type = _GEOM_NONE
-    return len(left_out)
 
 
 class Physics:
@@ -136,6 +102,7 @@ class Physics:
         self._T_base_world = np.eye(4)
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}  # (height, width)
         self._segmentation: gl.SegmentationRenderer | None = None  # at the camera's size
+        self._cull: ViewCull | None = None  # made with the segmentation renderer
         self.reset()
 
     def _subtree_geoms(self, root: str) -> np.ndarray:
@@ -376,14 +343,15 @@ class Physics:
         nothing; the camera's resolution of `settings.camera`.
 
         Geoms wholly outside the camera's view are left out of the frame first
-        (`cull_outside_view`): the same pixels, at a fraction of the software-GL cost
-        of the robot's meshes (its base alone has 21,000 triangles)."""
+        (`sim.view_cull`): the same pixels, at a fraction of the software-GL cost of
+        the robot's meshes."""
         cam = self.settings.camera
-        if self._segmentation is None:
+        if self._segmentation is None or self._cull is None:
             self._segmentation = gl.segmentation_renderer(self.model, cam.height, cam.width)
+            self._cull = ViewCull(self.model)
         renderer = self._segmentation
         renderer.update_scene(self.data, camera)
-        cull_outside_view(renderer.scene, self.model.geom_rbound, cam.width / cam.height)
+        self._cull(renderer.scene, self.data, cam.width / cam.height)
         return renderer.render()
 
     def close(self) -> None:

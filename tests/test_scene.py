@@ -12,8 +12,9 @@ from scipy.spatial.transform import Rotation
 
 from itcm.errors import InvalidSetting, UnknownName
 from itcm.robot import ARM_JOINTS, HEAD_JOINTS, LIFT_JOINT, TCP_FRAME, WRIST_FRAME
-from sim.physics import ROBOT_JOINTS, Physics, can_collide, cull_outside_view
+from sim.physics import ROBOT_JOINTS, Physics, can_collide
 from sim.scene import HEAD_CAMERA, CameraSettings, SceneSettings, base_pose_from_task, build_spec
+from sim.view_cull import ViewCull, frustum_planes
 
 
 @pytest.fixture(scope="module")
@@ -196,14 +197,17 @@ def test_named_quantities_are_copies(physics):
 def test_segmentation_without_the_geoms_out_of_view_is_the_full_segmentation(rng):
     """The frustum cull and the segmentation's own small buffer without multisampling
     leave the segmentation pixel for pixel as MuJoCo renders the whole scene, with the
-    arm swung through the view and the head turned about; and the cull does leave
-    geoms out (always some: the base, below the camera)."""
+    arm swung through the view and the head turned about; the cull does leave geoms
+    out (always some: the base, below the camera), and the meshes' hulls leave out
+    more than their bounding spheres would."""
     settings = SceneSettings(camera=CameraSettings(width=160, height=120))
     p = Physics(settings)
     full = mujoco.Renderer(p.model, 120, 160)  # the scene's own 4-sample 1280 × 960 buffer
     full.enable_segmentation_rendering()
     m = p.model
-    culled = []
+    cull, spheres_only = ViewCull(m), ViewCull(m)
+    spheres_only.hull_of[:] = -1
+    culled, by_spheres = [], []
     for _ in range(25):
         p.reset()
         arm = {n: rng.uniform(*m.joint(n).range) for n in ARM_JOINTS}
@@ -213,10 +217,40 @@ def test_segmentation_without_the_geoms_out_of_view_is_the_full_segmentation(rng
         full.update_scene(p.data, HEAD_CAMERA)
         np.testing.assert_array_equal(p.render_segmentation(), full.render())
         full.update_scene(p.data, HEAD_CAMERA)
-        culled.append(cull_outside_view(full.scene, m.geom_rbound, 160 / 120))
+        culled.append(cull(full.scene, p.data, 160 / 120))
+        full.update_scene(p.data, HEAD_CAMERA)
+        by_spheres.append(spheres_only(full.scene, p.data, 160 / 120))
     full.close()
     p.close()
     assert min(culled) >= 1 and max(culled) > min(culled), culled
+    assert all(h >= s for h, s in zip(culled, by_spheres, strict=True)), (culled, by_spheres)
+    assert sum(culled) > sum(by_spheres), (culled, by_spheres)
+
+
+def test_the_cull_judges_the_view_of_the_camera_that_draws_it():
+    """`mjr_render` draws a mono scene from the mean of the scene's two eye cameras,
+    the model's `ipd` (68 mm) apart. A cup just inside the image's edge on the second
+    eye's side lies, by its bounding sphere, 2 mm outside the first eye's view: the
+    cull keeps it, and its pixels are those of the whole scene."""
+    p = Physics(SceneSettings(camera=CameraSettings(width=160, height=120)))
+    full = mujoco.Renderer(p.model, 120, 160)
+    full.enable_segmentation_rendering()
+    m, cup = p.model, p.model.geom("cup_visual").id
+    full.update_scene(p.data, HEAD_CAMERA)
+    eye = full.scene.camera[0]
+    first, _ = frustum_planes(eye, 160 / 120)
+    side = 1 + int(np.argmax(first[1:3] @ (full.scene.camera[1].pos - eye.pos)))
+    centre = np.asarray(eye.pos, float) + 0.8 * np.asarray(eye.forward, float)
+    centre += first[side] * (m.geom_rbound[cup] + 0.002 - first[side] @ (centre - eye.pos))
+    free = m.joint("cup_free").qposadr[0]
+    p.data.qpos[free : free + 3] += centre - p.data.geom_xpos[cup]
+    p.forward()
+    full.update_scene(p.data, HEAD_CAMERA)
+    whole = full.render()
+    assert (whole[..., 0] == cup).sum() > 0
+    np.testing.assert_array_equal(p.render_segmentation(), whole)
+    full.close()
+    p.close()
 
 
 def test_contact_detection_is_off_only_where_no_geoms_can_touch():
