@@ -102,7 +102,7 @@ class Physics:
         self._T_base_world = np.eye(4)
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}  # (height, width)
         self._segmentation: gl.SegmentationRenderer | None = None  # at the camera's size
-        self._cull: ViewCull | None = None  # made with the segmentation renderer
+        self._cull: ViewCull | None = None  # made at the first segmentation frame
         self.reset()
 
     def _subtree_geoms(self, root: str) -> np.ndarray:
@@ -346,8 +346,9 @@ class Physics:
         (`sim.view_cull`): the same pixels, at a fraction of the software-GL cost of
         the robot's meshes."""
         cam = self.settings.camera
-        if self._segmentation is None or self._cull is None:
+        if self._segmentation is None:
             self._segmentation = gl.segmentation_renderer(self.model, cam.height, cam.width)
+        if self._cull is None:
             self._cull = ViewCull(self.model)
         renderer = self._segmentation
         renderer.update_scene(self.data, camera)
