@@ -220,9 +220,9 @@ _Topic = tuple[np.ndarray, np.ndarray]
 def _sqlite_master(path: Path) -> tuple[_Topic, _Topic] | None:
     """The master topics (`_decode`d) of a ROS 2 bag in one uncompressed sqlite3
     database, read with sqlite3 itself (`itcm.recording.sqlite_messages`); None for any
-    other bag, or one this reading
-    does not take (a topic missing or of another type, a database sqlite3 or the CDR
-    decoding refuses): `_rosbags_master` reads it then, and says what is wrong.
+    other bag, or one this reading does not take (a topic missing or of another type,
+    a database sqlite3 or the CDR decoding refuses): `_rosbags_master` reads it then,
+    and says what is wrong.
 
     Why not rosbags' reader: on opening it parses the YAML metadata, counts the
     messages of every topic and builds the bag's message types, and it yields each

@@ -47,7 +47,8 @@ def frustum_planes(camera: mujoco.MjvGLCamera, aspect: float) -> tuple[np.ndarra
 
 class ViewCull:
     """The frustum cull of one model's scenes: each geom's bounding sphere, and each
-    mesh geom's convex hull (its vertices in the geom's frame, found once here).
+    mesh geom's convex hull (its mesh's vertices, in the geom's frame, found once
+    here for each mesh: a robot link's visual and collision geoms share theirs).
 
     Args:
         model: the model whose scenes are culled.
@@ -55,17 +56,16 @@ class ViewCull:
 
     def __init__(self, model: mujoco.MjModel) -> None:
         self.rbound = model.geom_rbound.copy()
-        self.hull_of = np.full(model.ngeom, -1)  # geom id → its hull, -1: not a mesh
-        hulls = []  # per mesh geom: the vertices (k, 3) [m] of its hull in the geom frame
-        for gid in np.flatnonzero(model.geom_type == _GEOM_MESH):
-            mesh = model.geom_dataid[gid]
+        self.hull_of = np.full(model.ngeom, -1)  # geom id → its mesh's hull, -1: no mesh
+        meshes = np.flatnonzero(model.geom_type == _GEOM_MESH)
+        self.hull_of[meshes] = model.geom_dataid[meshes]
+        self.hulls = []  # per mesh: its hull's vertices (3, k) [m], rows x, y, z
+        for mesh in range(model.nmesh):
             start = model.mesh_vertadr[mesh]
             vertices = model.mesh_vert[start : start + model.mesh_vertnum[mesh]].astype(float)
             with contextlib.suppress(QhullError):  # flat or degenerate: all vertices
                 vertices = vertices[ConvexHull(vertices).vertices]
-            self.hull_of[gid] = len(hulls)
-            hulls.append(vertices)
-        self.hulls = [np.ascontiguousarray(h.T) for h in hulls]  # (3, k) each: rows x, y, z
+            self.hulls.append(np.ascontiguousarray(vertices.T))
 
     def __call__(self, scene: mujoco.MjvScene, data: mujoco.MjData, aspect: float) -> int:
         """Leave out of `scene` (updated from `data`) every model geom wholly outside
