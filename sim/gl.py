@@ -139,9 +139,8 @@ def workers_rasterise_alone() -> Iterator[None]:
     for a large RGB frame in one process (640 × 480 with shadows: 141 → 103 ms wall,
     but 182 ms CPU) and not for worker processes that fill the cores with small
     frames: 10 trials in one worker took 62.8 s wall, 63.9 CPU s, with them and
-    51.1 s, 51.1 CPU s without; in two workers, alternated three times, 40.0 against
-    37.5 s wall (the same pixels). The process that is running has its threads
-    already (set when its GL display was opened), and so have Ray's workers.
+    51.1 s, 51.1 CPU s without (the same pixels). The process that is running has
+    its threads already (set when its GL display was opened).
     """
     if RASTER_THREADS in os.environ:
         yield
