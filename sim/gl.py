@@ -15,11 +15,9 @@ when no backend works, instead of MuJoCo's `FatalError` traceback.
 
 from __future__ import annotations
 
-import contextlib
 import ctypes
 import os
 import sys
-from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -124,32 +122,6 @@ def choose_backend() -> str | None:
             return name
         problems.append(problem)
     return None
-
-
-RASTER_THREADS = "LP_NUM_THREADS"
-"""Mesa's software GL (llvmpipe): how many rasteriser threads a process starts."""
-
-
-@contextlib.contextmanager
-def workers_rasterise_alone() -> Iterator[None]:
-    """Within, the processes started rasterise on their own thread (`LP_NUM_THREADS=0`
-    for llvmpipe), unless the user set `LP_NUM_THREADS`; the setting is restored after.
-
-    Each llvmpipe process otherwise starts a rasteriser thread per core, which pays
-    for a large RGB frame in one process (640 × 480 with shadows: 141 → 103 ms wall,
-    but 182 ms CPU) and not for worker processes that fill the cores with small
-    frames: 10 trials in one worker took 62.8 s wall, 63.9 CPU s, with them and
-    51.1 s, 51.1 CPU s without (the same pixels). The process that is running has
-    its threads already (set when its GL display was opened).
-    """
-    if RASTER_THREADS in os.environ:
-        yield
-        return
-    os.environ[RASTER_THREADS] = "0"
-    try:
-        yield
-    finally:
-        os.environ.pop(RASTER_THREADS, None)
 
 
 def renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:

@@ -8,7 +8,6 @@ import sys
 
 import numpy as np
 
-from itcm.executor import execute
 from sim import gl
 from tests.paths import ROOT
 
@@ -141,22 +140,3 @@ def test_segmentation_of_more_than_255_geoms_is_mujocos():
     finally:
         seg.close()
         full.close()
-
-
-def _raster_threads(_: int) -> str | None:
-    return os.environ.get(gl.RASTER_THREADS)
-
-
-def test_worker_processes_rasterise_alone_unless_the_user_says(monkeypatch):
-    """Within `workers_rasterise_alone` the spawned workers of a pool see
-    `LP_NUM_THREADS=0` and this process's setting is restored after; a user's own
-    setting is kept, for the workers too."""
-    monkeypatch.delenv(gl.RASTER_THREADS, raising=False)
-    with gl.workers_rasterise_alone():
-        seen = {value for _, value in execute(_raster_threads, range(4), 2)}
-    assert seen == {"0"}
-    assert gl.RASTER_THREADS not in os.environ
-    monkeypatch.setenv(gl.RASTER_THREADS, "3")
-    with gl.workers_rasterise_alone():
-        seen = {value for _, value in execute(_raster_threads, range(4), 2)}
-    assert seen == {"3"} and os.environ[gl.RASTER_THREADS] == "3"

@@ -34,7 +34,6 @@ from itcm.atomic import atomic_path
 from itcm.errors import InvalidSetting, ItcmError
 from itcm.executor import execute
 from itcm.report import TrialRow, read_trials, write_report, write_trials
-from sim import gl
 from sim.experiment.protocol import Block, blocks
 from sim.experiment.records import strict, to_json, trial_row
 from sim.experiment.trials import Setup, parts, run_part
@@ -163,7 +162,7 @@ def _run(
         desc="experiment",
     )
     records: list[dict[str, Any]] = []
-    with bar, gl.workers_rasterise_alone():
+    with bar:
         parts_done = execute(
             functools.partial(run_part, setup), parts(todo, p.practice), workers, cluster=cluster
         )
