@@ -1,9 +1,8 @@
 """Software GL's rasteriser threads in the experiment's workers: one per core or none.
 
 Runs the same small experiment (`--participants 1 --practice 1 --reps 2`, 10 trials,
-`--no-films`) with `LP_NUM_THREADS` set to the number of cores (llvmpipe's default)
-and to 0 (what `itcm experiment` gives its workers unless the user sets it),
-alternately `--rounds` times, each in a fresh process, and prints each run's wall
+`--no-films`) with `LP_NUM_THREADS` set to the number of cores (llvmpipe's default,
+which `itcm experiment` keeps) and to 0 (no rasteriser threads), alternately `--rounds` times, each in a fresh process, and prints each run's wall
 and CPU seconds (its workers included) and the means. Exits non-zero when the two
 settings give different `trials.csv` bytes.
 
