@@ -2,9 +2,10 @@
 
 Runs the same small experiment (`--participants 1 --practice 1 --reps 2`, 10 trials,
 `--no-films`) with `LP_NUM_THREADS` set to the number of cores (llvmpipe's default,
-which `itcm experiment` keeps) and to 0 (no rasteriser threads), alternately `--rounds` times, each in a fresh process, and prints each run's wall
-and CPU seconds (its workers included) and the means. Exits non-zero when the two
-settings give different `trials.csv` bytes.
+which `itcm experiment` keeps) and to 0 (no rasteriser threads), alternately
+`--rounds` times, each in a fresh process, and prints each run's wall and CPU
+seconds (its workers included) and the means. Exits non-zero when the two settings
+give different `trials.csv` bytes.
 
 Run: `.venv/bin/python benchmarks/bench_raster_threads.py [--map out/demo/map.itcm.npz]
 [--workers 2] [--rounds 3]`.
