@@ -425,9 +425,9 @@ def sqlite_messages(
                 continue
             marks = ",".join("?" * len(ids))
             query = f"SELECT timestamp, data FROM messages WHERE topic_id IN ({marks}) ORDER BY id"
-            rows = con.execute(query, ids).fetchall()  # (log time [ns], CDR bytes) each
-            times += map(itemgetter(0), rows)
-            raws += map(itemgetter(1), rows)
+            messages = con.execute(query, ids).fetchall()  # (log time [ns], CDR bytes) each
+            times += map(itemgetter(0), messages)
+            raws += map(itemgetter(1), messages)
     wrong = sorted(types - {msgtype})
     if wrong:
         raise InvalidRecording(f"{topic} holds {wrong}, not {msgtype}")
